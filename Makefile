@@ -1,0 +1,38 @@
+# Two entry points (see README):  make run   and   make test
+# Both create .venv, install the project and its dependencies, and build every FMU into fmus/.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+FMU_SOURCES := $(wildcard src/controller_fmu/*.py src/controller_fmu/c/* src/controller_fmu/blocks/*) \
+               $(wildcard src/plant_fmu/*.py src/plant_fmu/*.txt)
+
+.PHONY: setup fmus run test lint clean
+
+setup: $(STAMP) fmus
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@
+
+fmus: fmus/.built
+
+fmus/.built: $(STAMP) $(FMU_SOURCES)
+	$(PY) -m controller_fmu.build --out fmus
+	@if [ -f src/plant_fmu/build.py ]; then $(PY) -m plant_fmu.build --out fmus; fi
+	touch $@
+
+run: setup
+	$(PY) -m controller_fmu.demo --out out/demo
+
+test: setup
+	$(PY) -m ruff check src tests benchmarks
+	$(PY) -m pytest
+
+lint: $(STAMP)
+	$(PY) -m ruff check src tests benchmarks
+
+clean:
+	rm -rf $(VENV) fmus/*.fmu fmus/.built out build
