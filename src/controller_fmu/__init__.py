@@ -1,0 +1,25 @@
+"""Controller blocks of Brahmi et al. as FMI 2.0 FMUs, with numpy reference implementations.
+
+The reference classes here are the oracles the C FMUs are tested against, and can be used
+directly in notebooks. Every quantity is SI (m, s, rad, N); x forward, z up.
+"""
+
+from controller_fmu.angular_momentum import AngularMomentum
+from controller_fmu.cart_table import CartTable
+from controller_fmu.gait_planner import GaitPlanner
+from controller_fmu.mpc import Mpc
+from controller_fmu.preview_control import PreviewControl
+from controller_fmu.push import Push
+
+PREVIEW_LENGTH = 100
+"""Number of scalar variables `name[1]`..`name[100]` in every preview window."""
+
+__all__ = [
+    "AngularMomentum",
+    "CartTable",
+    "GaitPlanner",
+    "Mpc",
+    "PREVIEW_LENGTH",
+    "PreviewControl",
+    "Push",
+]
