@@ -1,0 +1,55 @@
+/* AngularMomentum: the paper's theta feedback on the CoM reference (Section IV).
+ * Python reference and the two modes: controller_fmu/angular_momentum.py. */
+#include "block.h"
+
+#define MODE_PAPER 0
+#define MODE_ACCELERATION 1
+
+typedef struct {
+    double x_am; /* offset added to the CoM position (m) */
+    double v_am; /* its rate (m/s), mode acceleration */
+} AmData;
+
+size_t model_data_size(void) { return sizeof(AmData); }
+size_t model_work_size(void) { return 0; }
+
+fmi2Status model_init(ModelInstance *m) {
+    AmData *d = (AmData *)m->data;
+    d->x_am = 0.0;
+    d->v_am = 0.0;
+    return fmi2OK;
+}
+
+static double acceleration(const ModelInstance *m) {
+    const AmData *d = (const AmData *)m->data;
+    const double w = m->r[R_washout_frequency];
+    if (!m->b[B_enabled]) return 0.0;
+    if (m->i[I_mode] == MODE_PAPER) return m->r[R_gain] * m->r[R_theta_rate];
+    return m->r[R_gain] * m->r[R_theta] + m->r[R_rate_gain] * m->r[R_theta_rate] -
+           w * w * d->x_am - 2.0 * w * d->v_am;
+}
+
+void model_outputs(ModelInstance *m) {
+    const AmData *d = (const AmData *)m->data;
+    double v = 0.0;
+    if (m->b[B_enabled]) v = m->i[I_mode] == MODE_PAPER ? m->r[R_gain] * m->r[R_theta] : d->v_am;
+    m->r[R_com_x_cmd] = m->r[R_com_x_in] + d->x_am;
+    m->r[R_com_vx_cmd] = m->r[R_com_vx_in] + v;
+    m->r[R_com_ax_cmd] = m->r[R_com_ax_in] + acceleration(m);
+    m->r[R_x_am] = d->x_am;
+}
+
+fmi2Status model_step(ModelInstance *m, double t, double h) {
+    AmData *d = (AmData *)m->data;
+    double a;
+    (void)t;
+    if (!m->b[B_enabled]) return fmi2OK;
+    if (m->i[I_mode] == MODE_PAPER) {
+        d->x_am += m->r[R_gain] * m->r[R_theta] * h;
+        return fmi2OK;
+    }
+    a = acceleration(m);
+    d->x_am += d->v_am * h + 0.5 * a * h * h;
+    d->v_am += a * h;
+    return fmi2OK;
+}

@@ -1,0 +1,95 @@
+/* The interface between the shared FMI 2.0 glue (fmi2_glue.c) and one block's model file.
+ *
+ * The glue owns the FMI state machine, the variable values (r, i, b indexed by value
+ * reference), argument and range checks, logging and FMU-state handling. A model file only
+ * does the math: it validates its parameters, derives its gains, advances its state and
+ * computes its outputs. Everything lives in the instance: there is no global mutable state.
+ */
+#ifndef BLOCK_H
+#define BLOCK_H
+
+#include <stddef.h>
+#include "fmi2Functions.h"
+#include "model_vars.h"
+
+#define PREVIEW_LENGTH 100
+
+typedef enum {
+    CAUSALITY_PARAMETER,
+    CAUSALITY_CALCULATED, /* calculatedParameter: derived by model_init */
+    CAUSALITY_INPUT,
+    CAUSALITY_OUTPUT
+} Causality;
+
+/* One row of the generated variable table (model_vars.c). */
+typedef struct {
+    const char *name;
+    Causality causality;
+    double start;
+    double min;      /* inclusive bounds, -INFINITY/INFINITY when free */
+    double max;
+    int positive;    /* the value must be > 0 */
+} VarInfo;
+
+extern const VarInfo REAL_VARS[];
+extern const VarInfo INTEGER_VARS[];
+extern const VarInfo BOOLEAN_VARS[];
+
+#define ALLOC_SIZE(n) ((n) > 0 ? (n) : 1)
+
+typedef enum {
+    STATE_INSTANTIATED,
+    STATE_INITIALIZATION,
+    STATE_STEP_COMPLETE,
+    STATE_TERMINATED,
+    STATE_ERROR,
+    STATE_FATAL
+} FmiState;
+
+typedef struct ModelInstance {
+    unsigned magic;                 /* INSTANCE_MAGIC while alive */
+    char *instance_name;
+    fmi2CallbackFunctions callbacks;
+    fmi2Boolean logging_on;
+    FmiState state;
+    fmi2Real time;
+    int derived_valid;              /* model_init has run on the current parameters */
+    int outputs_valid;              /* outputs are up to date with state and inputs */
+    fmi2Real r[ALLOC_SIZE(N_REALS)];
+    fmi2Integer i[ALLOC_SIZE(N_INTEGERS)];
+    fmi2Boolean b[ALLOC_SIZE(N_BOOLEANS)];
+    void *data;                     /* the model's derived data and state (model_data_size) */
+    void *work;                     /* the model's scratch space (model_work_size), not state */
+} ModelInstance;
+
+/* --- implemented by each model file --- */
+
+/* Bytes of the model's data (gains and discrete state); it must hold no pointers, so that
+ * a byte copy is a complete FMU state. */
+size_t model_data_size(void);
+/* Bytes of scratch space for model_init. */
+size_t model_work_size(void);
+/* Check the parameters (beyond the table's ranges), compute the derived data from them and
+ * reset the state to its initial value. Called at initialization and on demand before. */
+fmi2Status model_init(ModelInstance *m);
+/* Compute the outputs from the state and the current inputs. */
+void model_outputs(ModelInstance *m);
+/* Advance the state from t to t + h with the inputs held at their values at t. */
+fmi2Status model_step(ModelInstance *m, double t, double h);
+
+/* --- provided by the glue --- */
+
+/* Log an error about variable `variable` (may be NULL) and return fmi2Error. */
+fmi2Status block_error(ModelInstance *m, const char *variable, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+/* Log a warning (always) or an info message (when logging is on). */
+void block_log(ModelInstance *m, fmi2Status status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+#endif

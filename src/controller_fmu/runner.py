@@ -1,0 +1,137 @@
+"""Drive one FMU from Python by variable name, with its log captured.
+
+A small convenience over fmpy's FMU2Slave for notebooks, the demo and the tests. The
+orchestrator (issue 4) is the way to run systems of FMUs.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterable, Mapping
+from ctypes import byref
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
+
+STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+@dataclass
+class LogMessage:
+    """One message an FMU logged."""
+
+    status: str
+    category: str
+    text: str
+
+
+@dataclass
+class FmuInstance:
+    """One instantiated co-simulation FMU. Values are addressed by variable name."""
+
+    path: Path
+    name: str = "instance"
+    log: list[LogMessage] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.path = Path(self.path)
+        self.md = read_model_description(str(self.path))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.unzipdir = extract(str(self.path))
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self._callbacks))
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
+        self.time = 0.0
+
+    def _logger(self, env: object, instance: bytes, status: int, category: bytes,
+                message: bytes) -> None:
+        self.log.append(LogMessage(STATUS[status], category.decode(), message.decode()))
+
+    def _refs(self, names: Iterable[str], kind: str) -> list[int]:
+        return [self.variables[n].valueReference for n in names
+                if self._kind(self.variables[n]) == kind]
+
+    @staticmethod
+    def _kind(v: object) -> str:
+        return "Integer" if v.type == "Enumeration" else v.type
+
+    def set(self, values: Mapping[str, float | int | bool]) -> None:
+        """Set variables by name (SI values)."""
+        for name, value in values.items():
+            v = self.variables[name]
+            kind = self._kind(v)
+            if kind == "Real":
+                self.fmu.setReal([v.valueReference], [float(value)])
+            elif kind == "Integer":
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            elif kind == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+            else:
+                raise TypeError(f"{self.path.name}: {name} has unsupported type {v.type}")
+
+    def get(self, name: str) -> float | int | bool:
+        """The current value of one variable."""
+        v = self.variables[name]
+        kind = self._kind(v)
+        if kind == "Real":
+            return self.fmu.getReal([v.valueReference])[0]
+        if kind == "Integer":
+            return self.fmu.getInteger([v.valueReference])[0]
+        return bool(self.fmu.getBoolean([v.valueReference])[0])
+
+    def get_many(self, names: Iterable[str]) -> dict[str, float | int | bool]:
+        """Current values of several variables."""
+        return {n: self.get(n) for n in names}
+
+    def initialize(self, parameters: Mapping[str, float | int | bool] | None = None,
+                   start_time: float = 0.0) -> None:
+        """setupExperiment, set the parameters, enter and exit initialization mode."""
+        self.fmu.setupExperiment(startTime=start_time)
+        self.time = start_time
+        self.fmu.enterInitializationMode()
+        if parameters:
+            self.set(parameters)
+        self.fmu.exitInitializationMode()
+
+    def do_step(self, h: float) -> None:
+        """Advance one communication step of h seconds."""
+        self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+
+    def errors(self) -> list[str]:
+        """Texts of the Error and Fatal messages logged so far."""
+        return [m.text for m in self.log if m.status in ("Error", "Fatal")]
+
+    def close(self) -> None:
+        """Terminate (if possible), free the instance and remove the extracted files."""
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    def __enter__(self) -> FmuInstance:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
