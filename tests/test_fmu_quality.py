@@ -1,0 +1,132 @@
+"""Every controller FMU: validation, model structure, sources, FMI call order, FMU state."""
+
+import dataclasses
+import shutil
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.build import build_platform_binary
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+import controller_fmu
+from controller_fmu.build import BLOCKS, load_block
+from controller_fmu.runner import FmuInstance
+from tests.conftest import fmu_file
+
+REFERENCES = {"GaitPlanner": controller_fmu.GaitPlanner, "Mpc": controller_fmu.Mpc,
+              "PreviewControl": controller_fmu.PreviewControl,
+              "AngularMomentum": controller_fmu.AngularMomentum, "Push": controller_fmu.Push}
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_fmpy_validate_finds_no_problem(name: str) -> None:
+    assert validate_fmu(str(fmu_file(name))) == []
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_model_description_is_complete(name: str) -> None:
+    md = read_model_description(str(fmu_file(name)))
+    cs = md.coSimulation
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    assert {u.variable.name for u in md.outputs} == {v.name for v in outputs}
+    assert {u.variable.name for u in md.initialUnknowns} >= {v.name for v in outputs}
+    for v in md.modelVariables:
+        assert v.description, v.name
+    reals = [v for v in md.modelVariables
+             if v.type == "Real" and v.causality != "calculatedParameter"]
+    with_units = [v for v in reals if v.unit]
+    assert len(with_units) >= len(reals) - 4  # only the dimensionless weights and gains lack one
+    # the declared feedthrough is the spec's
+    block = load_block(name)
+    for u in md.outputs:
+        spec = block.by_name(u.variable.name)
+        declared = {d.name.split("[")[0] for d in u.dependencies}
+        assert declared == set(spec.depends), u.variable.name
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_reference_defaults_match_the_fmu_start_values(name: str) -> None:
+    md = read_model_description(str(fmu_file(name)))
+    starts = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    compared = 0
+    for f in dataclasses.fields(REFERENCES[name]):
+        if f.name in starts:
+            start = {"true": 1.0, "false": 0.0}.get(starts[f.name], starts[f.name])
+            assert float(f.default) == pytest.approx(float(start)), f.name
+            compared += 1
+    assert compared == len(starts)
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_sources_rebuild_the_binary(name: str, tmp_path: object) -> None:
+    """The FMU carries everything another tool needs to compile it."""
+    unzipdir = extract(str(fmu_file(name)), str(tmp_path / "fmu"))
+    shutil.rmtree(f"{unzipdir}/binaries")
+    build_platform_binary(unzipdir, cmake_options={"CMAKE_C_FLAGS:STRING": "-std=c99 -Wall -Werror",
+                                                   "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm"})
+    result = simulate_fmu(unzipdir, stop_time=0.1)
+    assert len(result) == 11
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_simulates_standalone_with_defaults(name: str) -> None:
+    result = simulate_fmu(str(fmu_file(name)), stop_time=2.0)
+    assert len(result) == 201
+    for field in result.dtype.names:
+        assert np.all(np.isfinite(result[field].astype(float))), field
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_calls_out_of_order_return_errors(name: str) -> None:
+    with FmuInstance(fmu_file(name)) as fmu:
+        with pytest.raises(FMICallException):
+            fmu.fmu.doStep(0.0, 0.01)  # before initialization
+        assert any("fmi2DoStep is not allowed" in e for e in fmu.errors())
+        fmu.initialize()
+        with pytest.raises(FMICallException):
+            fmu.fmu.exitInitializationMode()  # twice
+        param = next(v for v in fmu.md.modelVariables if v.causality == "parameter")
+        with pytest.raises(FMICallException):
+            fmu.set({param.name: param.start})  # fixed parameter after initialization
+        fmu.do_step(0.01)
+        state = fmu.fmu.getFMUstate()
+        fmu.fmu.freeFMUstate(state)
+        fmu.fmu.terminate()
+        out = next(v for v in fmu.md.modelVariables if v.causality == "output")
+        with pytest.raises(FMICallException):
+            fmu.fmu.doStep(0.01, 0.01)  # after terminate
+        inp = [v for v in fmu.md.modelVariables if v.causality == "input"]
+        if inp:
+            with pytest.raises(FMICallException):
+                fmu.set({inp[0].name: 0.0})  # setReal after terminate
+        fmu.get(out.name)  # getting values after terminate is allowed
+        fmu.fmu.reset()
+        fmu.initialize()
+        fmu.do_step(0.01)
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_serialized_state_of_another_model_is_refused(name: str) -> None:
+    other = "Push" if name != "Push" else "Mpc"
+    with FmuInstance(fmu_file(other)) as a:
+        a.initialize()
+        blob = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+    with FmuInstance(fmu_file(name)) as fmu:
+        fmu.initialize()
+        with pytest.raises(FMICallException):
+            fmu.fmu.deSerializeFMUstate(blob)
+        assert any("FMUstate" in e or "bytes" in e for e in fmu.errors())
+
+
+def test_fmu_archives_hold_sources_and_model_description() -> None:
+    for name in BLOCKS:
+        with zipfile.ZipFile(fmu_file(name)) as zf:
+            files = set(zf.namelist())
+        assert "modelDescription.xml" in files
+        assert f"binaries/linux64/{name}.so" in files
+        assert {"sources/fmi2_glue.c", "sources/block.h", "sources/model_vars.c",
+                "sources/model_vars.h"} <= files

@@ -1,0 +1,113 @@
+"""PreviewControl: C gains against two DARE solvers, C trajectories against the reference."""
+
+import numpy as np
+import pytest
+import scipy.linalg
+from fmpy.fmi1 import FMICallException
+
+from controller_fmu.cart_table import CartTable
+from controller_fmu.preview_control import PreviewControl, augmented_system, preview_gains
+from controller_fmu.runner import FmuInstance
+from tests.conftest import fmu_file
+from tests.controller_helpers import run_com_generator, walking_previews
+
+CASES = [{}, {"com_height": 0.30, "q_error": 2.0, "r_input": 1e-5, "horizon": 50},
+         {"r_input": 1e-8, "horizon": 100}]
+
+
+def c_gains(params: dict) -> tuple[float, np.ndarray, np.ndarray]:
+    with FmuInstance(fmu_file("PreviewControl")) as fmu:
+        fmu.initialize(params)
+        gi = fmu.get("gain_integral")
+        gx = np.array([fmu.get(f"gain_state[{j}]") for j in range(1, 4)])
+        gp = np.array([fmu.get(f"gain_preview[{j}]") for j in range(1, 101)])
+    return gi, gx, gp
+
+
+@pytest.mark.parametrize("params", CASES)
+def test_c_gains_match_python_control_dare(params: dict) -> None:
+    ref = PreviewControl(**params)
+    gi, gx, gp = c_gains(params)
+    n = ref.horizon
+    assert gi == pytest.approx(ref.gain_error, rel=1e-9)
+    np.testing.assert_allclose(gx, ref.gain_state, rtol=1e-9)
+    np.testing.assert_allclose(gp[:n], ref.gain_preview, rtol=1e-9, atol=1e-9 * abs(gi))
+    assert not gp[n:].any()
+
+
+@pytest.mark.parametrize("params", CASES)
+def test_python_control_dare_agrees_with_scipy(params: dict) -> None:
+    ref = PreviewControl(**params)
+    At, Bt = augmented_system(ref.model)
+    P = scipy.linalg.solve_discrete_are(At, Bt, np.diag([ref.q_error, 0, 0, 0]),
+                                        np.array([[ref.r_input]]))
+    np.testing.assert_allclose(ref.riccati, P, rtol=1e-8, atol=1e-8 * np.abs(P).max())
+
+
+def test_first_preview_gain_is_minus_integral_gain() -> None:
+    """Katayama: Gp_1 = −Gi; and over an unbounded preview Σ Gp = −Gx[0], so that a constant
+    reference with zero error is a steady state (1 s of preview gets within 0.3 %)."""
+    ref = PreviewControl()
+    assert ref.gain_preview[0] == pytest.approx(-ref.gain_error, rel=1e-12)
+    _, gx, gp_long, _ = preview_gains(ref.model, ref.q_error, ref.r_input, 1000)
+    assert gp_long.sum() == pytest.approx(-gx[0], rel=1e-9)
+    assert ref.gain_preview.sum() == pytest.approx(-gx[0], rel=3e-3)
+
+
+@pytest.mark.parametrize("params", [{}, {"horizon": 40, "r_input": 1e-5}])
+def test_c_matches_reference_on_the_walk(params: dict) -> None:
+    zmp_ref, previews = walking_previews(600)
+    c = run_com_generator("PreviewControl", params, zmp_ref, previews)
+    ref = PreviewControl(**params)
+    xs, zmps = [], []
+    for k in range(600):
+        ref.step(zmp_ref[k], previews[k])
+        xs.append(ref.outputs()["com_x"])
+        zmps.append(ref.outputs()["zmp"])
+    np.testing.assert_allclose(c["com_x"], xs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(c["zmp"], zmps, rtol=0, atol=1e-9)
+
+
+def test_c_matches_reference_with_feedback() -> None:
+    zmp_ref, previews = walking_previews(300)
+    rng = np.random.default_rng(2)
+    measured = np.cumsum(rng.normal(size=(300, 3)) * [1e-4, 1e-3, 1e-2], axis=0)
+    zmp_meas = measured[:, 0] - 0.26 / 9.81 * measured[:, 2] + rng.normal(size=300) * 1e-3
+    c = run_com_generator("PreviewControl", {"use_feedback": True}, zmp_ref, previews,
+                          measured=measured, zmp_meas=zmp_meas)
+    ref = PreviewControl(use_feedback=True)
+    xs = []
+    for k in range(300):
+        ref.step(zmp_ref[k], previews[k], measured[k], zmp_meas[k])
+        xs.append(ref.outputs()["com_x"])
+    np.testing.assert_allclose(c["com_x"], xs, rtol=0, atol=1e-9)
+
+
+def test_zmp_settles_on_a_constant_reference() -> None:
+    """Integral action: zero steady-state error on a step of the reference."""
+    n = 500
+    c = run_com_generator("PreviewControl", {}, np.full(n, 0.03), np.full((n, 100), 0.03))
+    assert abs(c["zmp"][-1] - 0.03) < 1e-6
+    assert abs(c["com_x"][-1] - 0.03) < 1e-6
+
+
+def test_closed_loop_is_stable() -> None:
+    ref = PreviewControl()
+    At, Bt = augmented_system(ref.model)
+    K = np.concatenate([[ref.gain_error], ref.gain_state])
+    assert np.max(np.abs(np.linalg.eigvals(At - Bt @ K[None, :]))) < 1.0
+
+
+def test_cart_table_of_reference_is_the_shared_model() -> None:
+    assert np.array_equal(PreviewControl().model.A, CartTable().A)
+
+
+@pytest.mark.parametrize("name,value", [("r_input", 0.0), ("q_error", -1.0), ("horizon", 0),
+                                        ("com_height", 0.0)])
+def test_bad_parameters_are_refused_by_name(name: str, value: float) -> None:
+    with FmuInstance(fmu_file("PreviewControl")) as fmu:
+        fmu.fmu.setupExperiment(startTime=0.0)
+        fmu.fmu.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            fmu.set({name: value})
+        assert any(f"variable {name}" in e for e in fmu.errors())
