@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 FMU_SOURCES := $(wildcard src/controller_fmu/*.py src/controller_fmu/c/* src/controller_fmu/blocks/*) \
-               $(wildcard src/plant_fmu/*.py src/plant_fmu/*.txt)
+               $(wildcard src/plant_fmu/*.py src/plant_fmu/*.txt) $(wildcard ssp/*.ssd)
 
 .PHONY: setup fmus run test lint clean
 
@@ -22,17 +22,18 @@ fmus: fmus/.built
 fmus/.built: $(STAMP) $(FMU_SOURCES)
 	$(PY) -m controller_fmu.build --out fmus
 	@if [ -f src/plant_fmu/build.py ]; then $(PY) -m plant_fmu.build --out fmus; fi
+	$(PY) -m orchestrator pack ssp/*.ssd --out fmus
 	touch $@
 
 run: setup
 	$(PY) -m controller_fmu.demo --out out/demo
 
 test: setup
-	$(PY) -m ruff check src tests benchmarks
+	$(PY) -m ruff check src orchestrator ssp tests benchmarks
 	$(PY) -m pytest
 
 lint: $(STAMP)
-	$(PY) -m ruff check src tests benchmarks
+	$(PY) -m ruff check src orchestrator ssp tests benchmarks
 
 clean:
 	rm -rf $(VENV) fmus/*.fmu fmus/.built out build

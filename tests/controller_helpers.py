@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from controller_fmu.gait_planner import GaitPlanner
-from controller_fmu.runner import FmuInstance
+from orchestrator.instance import FmuInstance
 from tests.conftest import fmu_file
 
 T = 0.01

@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 
 import controller_fmu
 from controller_fmu.build import BLOCKS, load_block
-from controller_fmu.runner import FmuInstance
+from orchestrator.instance import FmuInstance
 from tests.conftest import fmu_file
 
 REFERENCES = {"GaitPlanner": controller_fmu.GaitPlanner, "Mpc": controller_fmu.Mpc,

@@ -6,7 +6,7 @@ from fmpy.fmi1 import FMICallException
 
 from controller_fmu.cart_table import CartTable
 from controller_fmu.mpc import Mpc
-from controller_fmu.runner import FmuInstance
+from orchestrator.instance import FmuInstance
 from tests.conftest import fmu_file
 from tests.controller_helpers import PREVIEW, T, run_com_generator, walking_previews
 

@@ -7,7 +7,7 @@ from fmpy.fmi1 import FMICallException
 
 from controller_fmu.cart_table import CartTable
 from controller_fmu.preview_control import PreviewControl, augmented_system, preview_gains
-from controller_fmu.runner import FmuInstance
+from orchestrator.instance import FmuInstance
 from tests.conftest import fmu_file
 from tests.controller_helpers import run_com_generator, walking_previews
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from controller_fmu.push import HALF_SINE, RECTANGLE, Push
-from controller_fmu.runner import FmuInstance
+from orchestrator.instance import FmuInstance
 from tests.conftest import fmu_file
 
 T = 0.01

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controller_fmu.runner import FmuInstance
+from orchestrator.instance import FmuInstance
 
 T = 0.01
 PREVIEW = [f"zmp_preview[{j}]" for j in range(1, 101)]

@@ -620,7 +620,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     m->outputs_valid = 1;
     for (k = 0; k < n_reals; k++) {
         if (REAL_VARS[k].causality == CAUSALITY_OUTPUT && !isfinite(m->r[k]))
-            return settle(m, block_error(m, REAL_VARS[k].name, "became %g at t = %.17g", m->r[k],
+            return settle(m, block_error(m, REAL_VARS[k].name, "became %g at t = %.9g s", m->r[k],
                                          m->time));
     }
     return status;

@@ -1,11 +1,14 @@
-"""Drive one FMU from Python by variable name, with its log captured.
+"""One FMU instance driven by variable name, with its log captured.
 
-A small convenience over fmpy's FMU2Slave for notebooks, the demo and the tests. The
-orchestrator (issue 4) is the way to run systems of FMUs.
+A small layer over FMPy's FMU2Slave: the orchestrator uses it for each component's life
+cycle (instantiate, initialize, free, clean up), and it is handy on its own in notebooks and
+tests to drive a single FMU. The orchestrator's step loop calls the FMI functions directly
+with preallocated buffers.
 """
 
 from __future__ import annotations
 
+import itertools
 import shutil
 from collections.abc import Iterable, Mapping
 from ctypes import byref
@@ -24,6 +27,23 @@ from fmpy.fmi2 import (
 from fmpy.logging import addLoggerProxy
 
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+# FMPy's native logger proxy (which formats the variadic message) keeps one Python logger for
+# the whole process, so a single callback serves every instance and routes each message by
+# the componentEnvironment pointer, a per-instance key.
+_LOGS: dict[int, list] = {}
+_next_key = itertools.count(1)
+
+
+def _dispatch(env: int | None, instance: bytes, status: int, category: bytes,
+              message: bytes) -> None:
+    log = _LOGS.get(env or 0)
+    if log is not None:
+        log.append(LogMessage(STATUS[status], category.decode(errors="replace"),
+                              message.decode(errors="replace")))
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
 
 
 @dataclass
@@ -48,8 +68,11 @@ class FmuInstance:
         self.md = read_model_description(str(self.path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.unzipdir = extract(str(self.path))
+        self._key = next(_next_key)
+        _LOGS[self._key] = self.log
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.logger = _LOGGER
+        self._callbacks.componentEnvironment = self._key
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self._callbacks))
@@ -61,14 +84,6 @@ class FmuInstance:
         )
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
         self.time = 0.0
-
-    def _logger(self, env: object, instance: bytes, status: int, category: bytes,
-                message: bytes) -> None:
-        self.log.append(LogMessage(STATUS[status], category.decode(), message.decode()))
-
-    def _refs(self, names: Iterable[str], kind: str) -> list[int]:
-        return [self.variables[n].valueReference for n in names
-                if self._kind(self.variables[n]) == kind]
 
     @staticmethod
     def _kind(v: object) -> str:
@@ -128,6 +143,7 @@ class FmuInstance:
         except FMICallException:
             pass
         self.fmu.freeInstance()
+        _LOGS.pop(self._key, None)
         shutil.rmtree(self.unzipdir, ignore_errors=True)
 
     def __enter__(self) -> FmuInstance:
