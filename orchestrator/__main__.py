@@ -1,0 +1,140 @@
+"""Command line: python -m orchestrator run|diagram|pack ...
+
+Exit codes: 0 done, 1 the run stopped early (a component failed; the results so far are on
+disk), 2 bad input (one line per problem, naming file, component and variable).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from orchestrator.system import SystemProblems
+
+
+def _assignments(items: list[str], flag: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    problems = []
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or "." not in key or not value:
+            problems.append(f"{flag} {item!r}: expected component.variable=value")
+        else:
+            out[key.strip()] = value.strip()
+    if problems:
+        raise SystemProblems(problems)
+    return out
+
+
+def _replacements(items: list[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    problems = []
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key or not value:
+            problems.append(f"--replace {item!r}: expected component=path/to.fmu")
+        else:
+            out[key.strip()] = value.strip()
+    if problems:
+        raise SystemProblems(problems)
+    return out
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from orchestrator import load_system
+    from orchestrator.master import Master
+    from orchestrator.plot import plot_results
+
+    with load_system(args.system, args.parameter_set, _assignments(args.set, "--set"),
+                     _replacements(args.replace)) as system:
+        for w in system.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        master = Master(system, args.start_time, args.stop_time, args.step, args.master,
+                        args.record or None, args.allow_short_last_step)
+        result = master.run(args.output)
+    print(f"{result.stop_reason}: {len(result.data) - 1} steps to t = "
+          f"{result.data['time'][-1]:g} s in {result.metadata['wall_time_s']:.2f} s")
+    if args.output:
+        print(f"wrote {args.output} and {Path(args.output).with_suffix('.json')}")
+    if args.plot:
+        plot_results(result.data, args.plot, args.plot_variables or None)
+        print(f"wrote {args.plot}")
+    return 0 if result.completed or result.stop_reason.startswith("stopped") else 1
+
+
+def cmd_diagram(args: argparse.Namespace) -> int:
+    from orchestrator.diagram import write_diagram
+
+    write_diagram(args.system, args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_pack(args: argparse.Namespace) -> int:
+    from orchestrator.pack import pack
+
+    for ssd in args.ssd:
+        target = Path(args.out) / f"{Path(ssd).stem}.ssp"
+        pack(ssd, target)
+        print(f"packed {target}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m orchestrator",
+                                description="Run co-simulations of FMUs described in SSP.")
+    p.add_argument("--debug", action="store_true", help="show Python tracebacks")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a system (.ssp or .ssd)")
+    r.add_argument("system", type=Path)
+    r.add_argument("--start-time", type=float, default=0.0, metavar="S")
+    r.add_argument("--stop-time", type=float, default=10.0, metavar="S")
+    r.add_argument("--step", type=float, default=0.01, metavar="S",
+                   help="communication step (default 0.01 s)")
+    r.add_argument("--allow-short-last-step", action="store_true",
+                   help="let a step that does not divide the span end with a shorter step")
+    r.add_argument("--parameter-set", action="append", default=[], metavar="FILE.ssv")
+    r.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
+    r.add_argument("--replace", action="append", default=[], metavar="COMP=FILE.fmu")
+    r.add_argument("--master", choices=["gauss-seidel", "jacobi"], default="gauss-seidel")
+    r.add_argument("--record", action="append", default=[], metavar="COMP.PORT",
+                   help="record only these outputs (default: every output connector)")
+    r.add_argument("--output", type=Path, metavar="results.csv")
+    r.add_argument("--plot", type=Path, metavar="results.png")
+    r.add_argument("--plot-variable", dest="plot_variables", action="append", default=[],
+                   metavar="COMP.PORT")
+    r.set_defaults(func=cmd_run)
+
+    d = sub.add_parser("diagram", help="draw the block diagram from the SSD's geometry")
+    d.add_argument("system", type=Path)
+    d.add_argument("-o", "--output", type=Path, required=True, metavar="diagram.svg")
+    d.set_defaults(func=cmd_diagram)
+
+    k = sub.add_parser("pack", help="pack .ssd files and their FMUs into .ssp archives")
+    k.add_argument("ssd", nargs="+", type=Path)
+    k.add_argument("--out", type=Path, default=Path("fmus"))
+    k.set_defaults(func=cmd_pack)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SystemProblems as e:
+        if args.debug:
+            raise
+        for problem in e.problems:
+            print(f"error: {problem}", file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as e:
+        if args.debug:
+            raise
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,401 @@
+"""The co-simulation master: order the components, step them at a fixed communication step,
+move the values through preallocated buffers, record as it goes.
+
+Gauss-Seidel (default): the components are stepped one after the other in an order taken
+from the connection graph, each with its inputs set from the newest outputs; a component
+after its source sees the source's outputs at t + h, so a chain of blocks adds no delay.
+Feedback wires (from a component later in the order) carry the previous step's value.
+Jacobi: every component steps with the outputs of the previous communication point.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+import time as wallclock
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from fmpy.fmi1 import FMICallException
+
+from orchestrator.instance import FmuInstance
+from orchestrator.system import Port, System, SystemProblems
+
+CTYPES = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+
+
+class AlgebraicLoop(SystemProblems):
+    """A cycle through direct feedthrough; `path` lists the ports around it."""
+
+    def __init__(self, path: list[str]) -> None:
+        super().__init__([f"algebraic loop through direct feedthrough: {' -> '.join(path)}"])
+        self.path = path
+
+
+def find_algebraic_loop(system: System) -> list[str] | None:
+    """A cycle in the port graph (output → input wires, input → output feedthrough), if any."""
+    edges: dict[str, list[str]] = {}
+    for c in system.connections:
+        edges.setdefault(c.start.path, []).append(c.end.path)
+    for comp in system.components.values():
+        for out, inputs in comp.feedthrough().items():
+            for i in inputs:
+                edges.setdefault(f"{comp.name}.{i}", []).append(f"{comp.name}.{out}")
+    state: dict[str, int] = {}  # 1 on the stack, 2 done
+    stack: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in edges.get(node, []):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in list(edges):
+        if node not in state:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def gauss_seidel_order(system: System) -> list[str]:
+    """Components in stepping order: each after the sources of its inputs. A cycle (which,
+    without an algebraic loop, always passes a component with no direct feedthrough on it)
+    is cut at the first waiting component in SSD order: its wires from components later in
+    the order are feedback wires and carry the previous step's values."""
+    loop = find_algebraic_loop(system)
+    if loop:
+        raise AlgebraicLoop(loop)
+    sources: dict[str, set[str]] = {name: set() for name in system.components}
+    for c in system.connections:
+        if c.start.component != c.end.component:
+            sources[c.end.component].add(c.start.component)
+    done: list[str] = []
+    remaining = list(system.components)
+    while remaining:
+        ready = [n for n in remaining if sources[n] <= set(done)]
+        pick = ready[0] if ready else remaining[0]
+        done.append(pick)
+        remaining.remove(pick)
+    return done
+
+
+@dataclass
+class _Group:
+    """One type's worth of a component's inputs or outputs, with its ctypes buffers."""
+
+    ports: list[Port]
+    vr: ctypes.Array
+    buffer: ctypes.Array
+    view: np.ndarray
+    index: np.ndarray  # positions in the system-wide value array of this type
+
+
+def _group(ports: list[Port], index: Sequence[int], kind: str) -> _Group:
+    n = len(ports)
+    vr = (ctypes.c_uint * n)(*[p.value_reference for p in ports])
+    buffer = (CTYPES[kind] * n)()
+    view = np.ctypeslib.as_array(buffer) if n else np.zeros(0)
+    return _Group(ports, vr, buffer, view, np.asarray(index, dtype=np.intp))
+
+
+@dataclass
+class _Slot:
+    """A running component: its instance and its input and output groups per type."""
+
+    name: str
+    instance: FmuInstance
+    inputs: dict[str, _Group] = field(default_factory=dict)
+    outputs: dict[str, _Group] = field(default_factory=dict)
+
+
+@dataclass
+class RunResult:
+    """What a run produced. `data` is a NumPy structured array: time, then component.port."""
+
+    data: np.ndarray
+    stop_reason: str
+    completed: bool
+    output: Path | None
+    metadata: dict
+
+
+class Master:
+    """Runs a checked System. Use `run()`; instances are always freed."""
+
+    def __init__(self, system: System, start_time: float = 0.0, stop_time: float = 10.0,
+                 step: float = 0.01, algorithm: str = "gauss-seidel",
+                 record: Sequence[str] | None = None, allow_short_last_step: bool = False,
+                 stop_when: Callable[[float, dict[str, float]], str | None] | None = None
+                 ) -> None:
+        problems = []
+        if not (math.isfinite(start_time) and math.isfinite(stop_time)) or stop_time <= start_time:
+            problems.append(f"stop time {stop_time} must be after the start time {start_time}")
+        if not (math.isfinite(step) and step > 0):
+            problems.append(f"step {step} must be > 0")
+        elif not problems:
+            n = (stop_time - start_time) / step
+            if abs(n - round(n)) > 1e-9 * max(1.0, n) and not allow_short_last_step:
+                problems.append(f"step {step} does not divide the span {stop_time - start_time} "
+                                "(allow a shorter last step to run anyway)")
+        if algorithm not in ("gauss-seidel", "jacobi"):
+            problems.append(f"master {algorithm!r}: choose gauss-seidel or jacobi")
+        if problems:
+            raise SystemProblems(problems)
+        self.system = system
+        self.start_time, self.stop_time, self.step = start_time, stop_time, step
+        self.algorithm = algorithm
+        self.order = gauss_seidel_order(system) if algorithm == "gauss-seidel" else list(
+            system.components)
+        self.stop_when = stop_when
+        n = (stop_time - start_time) / step
+        self.n_steps = max(1, math.ceil(n - 1e-9 * max(1.0, n)))
+        # read each step: every scalar output, and the array elements that are wired,
+        # declared as SSD connectors or asked for in `record`
+        wanted: dict[str, list[Port]] = {"Real": [], "Integer": [], "Boolean": []}
+        starts = {c.start.path for c in system.connections} | set(record or ())
+        for name in self.order:
+            comp = system.components[name]
+            for var in comp.model_description.modelVariables:
+                if var.causality == "output" and ("[" not in var.name
+                                                  or var.name in comp.connectors
+                                                  or f"{name}.{var.name}" in starts):
+                    p = Port(name, var.name, "output", _kind(var), var.unit, var.valueReference)
+                    wanted[p.type].append(p)
+        self.ports = wanted
+        self.position = {p.path: (t, i) for t, ps in wanted.items() for i, p in enumerate(ps)}
+        names = [p.path for t in ("Real", "Integer", "Boolean") for p in wanted[t]]
+        if record is not None:
+            unknown = [r for r in record if r not in self.position]
+            if unknown:
+                raise SystemProblems([f"--record {r}: not an output of the system"
+                                      for r in unknown])
+            names = list(record)
+        self.columns = names
+        self.values = {t: np.zeros(len(ps), dtype=np.float64 if t == "Real" else np.int32)
+                       for t, ps in wanted.items()}
+
+    # ------------------------------------------------------------------ set-up and tear-down
+
+    def _start(self) -> list[_Slot]:
+        slots: list[_Slot] = []
+        try:
+            for name in self.order:
+                comp = self.system.components[name]
+                slots.append(_Slot(name, FmuInstance(comp.fmu, name)))
+        except Exception:
+            for s in slots:
+                s.instance.close()
+            raise
+        for slot in slots:
+            ins: dict[str, tuple[list[Port], list[int]]] = {}
+            for c in self.system.connections:
+                if c.end.component == slot.name:
+                    kind, pos = self.position[c.start.path]
+                    ports, index = ins.setdefault(kind, ([], []))
+                    ports.append(c.end)
+                    index.append(pos)
+            slot.inputs = {k: _group(ps, idx, k) for k, (ps, idx) in ins.items()}
+            for kind, ports in self.ports.items():
+                mine = [(i, p) for i, p in enumerate(ports) if p.component == slot.name]
+                if mine:
+                    slot.outputs[kind] = _group([p for _, p in mine], [i for i, _ in mine], kind)
+        return slots
+
+    def _initialize(self, slots: list[_Slot]) -> None:
+        for slot in slots:
+            comp = self.system.components[slot.name]
+            fmu = slot.instance.fmu
+            fmu.setupExperiment(startTime=self.start_time)
+            slot.instance.time = self.start_time
+            fmu.enterInitializationMode()
+            if comp.parameters:
+                slot.instance.set(comp.parameters)
+            self._set_inputs(slot)
+            fmu.exitInitializationMode()
+            self._get_outputs(slot)
+
+    # ----------------------------------------------------------------------------- hot path
+
+    def _set_inputs(self, slot: _Slot) -> None:
+        fmu = slot.instance.fmu
+        for kind, g in slot.inputs.items():
+            np.take(self.values[kind], g.index, out=g.view)
+            setter = {"Real": fmu.fmi2SetReal, "Integer": fmu.fmi2SetInteger,
+                      "Boolean": fmu.fmi2SetBoolean}[kind]
+            setter(fmu.component, g.vr, len(g.ports), g.buffer)
+
+    def _get_outputs(self, slot: _Slot) -> None:
+        fmu = slot.instance.fmu
+        for kind, g in slot.outputs.items():
+            getter = {"Real": fmu.fmi2GetReal, "Integer": fmu.fmi2GetInteger,
+                      "Boolean": fmu.fmi2GetBoolean}[kind]
+            getter(fmu.component, g.vr, len(g.ports), g.buffer)
+            self.values[kind][g.index] = g.view
+
+    # ---------------------------------------------------------------------------- the loop
+
+    def run(self, output: str | Path | None = None) -> RunResult:
+        """Run from start to stop; write `output` (CSV) and its JSON sidecar as it goes."""
+        output = Path(output) if output else None
+        rows: list[np.ndarray] = []
+        reason, completed = "completed", False
+        t0 = wallclock.perf_counter()
+        writer = _CsvWriter(output, ["time", *self.columns]) if output else None
+        slots: list[_Slot] = []
+        stepped = 0
+        t = self.start_time
+        try:
+            slots = self._start()
+            self._initialize(slots)
+            rows.append(self._row(t))
+            if writer:
+                writer.add(rows[-1])
+            for k in range(self.n_steps):
+                t = self.start_time + k * self.step
+                h = min(self.step, self.stop_time - t)
+                for slot in slots:
+                    if self.algorithm == "gauss-seidel":
+                        self._set_inputs(slot)
+                        self._do_step(slot, t, h)
+                        self._get_outputs(slot)
+                    else:
+                        self._set_inputs(slot)
+                        self._do_step(slot, t, h)
+                if self.algorithm == "jacobi":
+                    for slot in slots:
+                        self._get_outputs(slot)
+                t = t + h if k < self.n_steps - 1 else self.stop_time
+                bad = self._non_finite()
+                if bad:
+                    raise _Fault(f"output {bad} became non-finite at t = {t:.6g} s")
+                stepped += 1
+                rows.append(self._row(t))
+                if writer:
+                    writer.add(rows[-1])
+                if self.stop_when is not None:
+                    why = self.stop_when(t, self._named_values())
+                    if why:
+                        reason = why
+                        break
+            else:
+                completed = True
+        except _Fault as e:
+            reason = str(e)
+        except KeyboardInterrupt:
+            reason = f"interrupted at t = {t:.6g} s"
+            raise
+        finally:
+            for slot in slots:
+                slot.instance.close()
+            if writer:
+                writer.close()
+            wall = wallclock.perf_counter() - t0
+            last = float(rows[-1][0]) if rows else None
+            self.metadata = self._metadata(reason, completed, last, stepped, wall)
+            if output:
+                output.with_suffix(".json").write_text(json.dumps(self.metadata, indent=2) + "\n")
+        data = np.array([tuple(r) for r in rows], dtype=self._dtype())
+        return RunResult(data, reason, completed, output, self.metadata)
+
+    def _do_step(self, slot: _Slot, t: float, h: float) -> None:
+        try:
+            slot.instance.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        except FMICallException as e:
+            status = {3: "error", 4: "fatal"}.get(e.status, str(e.status))
+            logged = "; ".join(slot.instance.errors()[-3:])
+            raise _Fault(f"component {slot.name}: fmi2DoStep returned {status} at t = {t:.6g} s"
+                         + (f": {logged}" if logged else "")) from e
+
+    def _non_finite(self) -> str | None:
+        real = self.values["Real"]
+        if np.isfinite(real).all():
+            return None
+        i = int(np.flatnonzero(~np.isfinite(real))[0])
+        p = self.ports["Real"][i]
+        return f"{p.path} ({real[i]})"
+
+    def _row(self, t: float) -> np.ndarray:
+        row = np.empty(1 + len(self.columns))
+        row[0] = t
+        for j, name in enumerate(self.columns, start=1):
+            kind, i = self.position[name]
+            row[j] = self.values[kind][i]
+        return row
+
+    def _named_values(self) -> dict[str, float]:
+        return {name: float(self.values[self.position[name][0]][self.position[name][1]])
+                for name in self.position}
+
+    def _dtype(self) -> np.dtype:
+        fields = [("time", np.float64)]
+        for name in self.columns:
+            kind = self.position[name][0]
+            fields.append((name, {"Real": np.float64, "Integer": np.int32,
+                                  "Boolean": np.bool_}[kind]))
+        return np.dtype(fields)
+
+    def _metadata(self, reason: str, completed: bool, last: float | None, steps: int,
+                  wall: float) -> dict:
+        comps = {}
+        for name, comp in self.system.components.items():
+            comps[name] = {"fmu": str(comp.fmu), "guid": comp.model_description.guid,
+                           "model": comp.model_description.modelName,
+                           "parameters": comp.parameters}
+        return {
+            "system": str(self.system.source),
+            "components": comps,
+            "master": {"algorithm": self.algorithm, "order": self.order, "step": self.step,
+                       "start_time": self.start_time, "stop_time": self.stop_time},
+            "warnings": self.system.warnings,
+            "stop_reason": reason,
+            "completed": completed,
+            "last_time": last,
+            "steps": steps,
+            "wall_time_s": wall,
+        }
+
+
+class _Fault(Exception):
+    """A component failed or produced a non-finite value: the run stops, results are kept."""
+
+
+def _kind(var: object) -> str:
+    return "Integer" if var.type == "Enumeration" else var.type
+
+
+class _CsvWriter:
+    """Appends rows to a CSV file, flushing every `every` rows and on close."""
+
+    def __init__(self, path: Path, header: list[str], every: int = 50) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.file = open(path, "w")
+        self.file.write(",".join(header) + "\n")
+        self.pending: list[np.ndarray] = []
+        self.every = every
+
+    def add(self, row: np.ndarray) -> None:
+        self.pending.append(row)
+        if len(self.pending) >= self.every:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.pending:
+            np.savetxt(self.file, np.vstack(self.pending), fmt="%.17g", delimiter=",")
+            self.pending.clear()
+            self.file.flush()
+
+    def close(self) -> None:
+        self.flush()
+        self.file.close()

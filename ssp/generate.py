@@ -1,0 +1,188 @@
+"""Write the system structure files ssp/*.ssd from the wiring below and the built FMUs.
+
+    python ssp/generate.py        (after `make setup`, which builds fmus/)
+
+The .ssd files are committed and are what users read, edit and copy; this script only saves
+typing out the 100-sample preview wiring. A test checks that it reproduces them exactly.
+Connectors take their type and unit from each FMU's modelDescription.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from fmpy import read_model_description
+
+HERE = Path(__file__).resolve().parent
+FMUS = HERE.parent / "fmus"
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+}
+for prefix, uri in NS.items():
+    ET.register_namespace(prefix, uri)
+PREVIEW = [f"zmp_preview[{j}]" for j in range(1, 101)]
+
+# Block placement on a Simulink-like canvas: (x1, y1, x2, y2), x to the right, y up.
+LAYOUT = {
+    "gait": (0, 0, 20, 30),
+    "push": (0, -22, 20, -12),
+    "com": (32, 4, 52, 26),
+    "am": (64, 4, 84, 26),
+    "plant": (96, -22, 120, 30),
+}
+FEEDBACK_Y = -32.0  # feedback wires run below the blocks
+
+
+def forward(cg: str) -> list[tuple[str, str, str, str]]:
+    """Signal wires from the planner through the CoM generator and AM to the plant."""
+    wires = [("gait", p, "com", p) for p in PREVIEW]
+    if cg == "PreviewControl":
+        wires.append(("gait", "zmp_ref", "com", "zmp_ref"))
+    wires += [("com", s, "am", f"{s}_in") for s in ("com_x", "com_vx", "com_ax")]
+    return wires
+
+
+def to_plant() -> list[tuple[str, str, str, str]]:
+    """Commands, foot targets, stance and push into the plant."""
+    wires = [("am", f"{s}_cmd", "plant", f"{s}_cmd") for s in ("com_x", "com_vx", "com_ax")]
+    wires += [("gait", s, "plant", s) for s in
+              ("left_foot_x", "left_foot_z", "right_foot_x", "right_foot_z", "stance")]
+    wires.append(("push", "push_force", "plant", "push_force"))
+    return wires
+
+
+def feedback(cg: str) -> list[tuple[str, str, str, str]]:
+    """The plant's sensors back to AM and to the CoM generator (used with use_feedback)."""
+    wires = [("plant", "theta", "am", "theta"), ("plant", "theta_rate", "am", "theta_rate")]
+    wires += [("plant", s, "com", f"{s}_meas") for s in ("com_x", "com_vx", "com_ax")]
+    if cg == "PreviewControl":
+        wires.append(("plant", "cop_x", "com", "zmp_meas"))
+    return wires
+
+
+SYSTEMS = {
+    "controllers": ("The controller chain alone: GaitPlanner -> Mpc -> AngularMomentum, and Push",
+                    {"gait": "GaitPlanner", "com": "Mpc", "am": "AngularMomentum", "push": "Push"},
+                    forward("Mpc")),
+    "walk_mpc": ("Closed loop with the MPC as CoM generator (Brahmi et al., Figs. 4-7)",
+                 {"gait": "GaitPlanner", "com": "Mpc", "am": "AngularMomentum", "push": "Push",
+                  "plant": "NaoSagittal"},
+                 forward("Mpc") + to_plant() + feedback("Mpc")),
+    "walk_preview": ("Closed loop with Kajita's preview control as CoM generator",
+                     {"gait": "GaitPlanner", "com": "PreviewControl", "am": "AngularMomentum",
+                      "push": "Push", "plant": "NaoSagittal"},
+                     forward("PreviewControl") + to_plant() + feedback("PreviewControl")),
+}
+
+
+def q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def fmt(x: float) -> str:
+    return f"{x:g}"
+
+
+def ports(fmu: str) -> tuple[list, list]:
+    """(inputs, outputs) of an FMU as modelDescription variables, in declaration order."""
+    md = read_model_description(str(FMUS / f"{fmu}.fmu"))
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    return inputs, outputs, md
+
+
+def connector_y(variables: list, name: str) -> float:
+    """Vertical place (0 bottom, 1 top) of a connector; array elements share their base's."""
+    bases = list(dict.fromkeys(v.name.split("[")[0] for v in variables))
+    i = bases.index(name.split("[")[0])
+    return 1.0 - (i + 1) / (len(bases) + 1)
+
+
+def write_system(name: str) -> ET.Element:
+    description, components, wires = SYSTEMS[name]
+    root = ET.Element(q("ssd", "SystemStructureDescription"),
+                      {"version": "1.0", "name": name, "description": description,
+                       "generationTool": "ssp/generate.py (nao-balance-cosim)"})
+    system = ET.SubElement(root, q("ssd", "System"), {"name": "root", "description": description})
+    elements = ET.SubElement(system, q("ssd", "Elements"))
+    used_units: dict[str, object] = {}
+    geometry: dict[tuple[str, str], tuple[float, float]] = {}
+    kinds: dict[tuple[str, str], str] = {}
+    for comp, fmu in components.items():
+        inputs, outputs, md = ports(fmu)
+        el = ET.SubElement(elements, q("ssd", "Component"), {
+            "name": comp, "type": "application/x-fmu-sharedlibrary",
+            "source": f"../fmus/{fmu}.fmu", "description": md.description or fmu})
+        conns = ET.SubElement(el, q("ssd", "Connectors"))
+        x1, y1, x2, y2 = LAYOUT[comp]
+        wired = {(w[0], w[1]) for w in wires} | {(w[2], w[3]) for w in wires}
+        # the wired inputs (the orchestrator lists the others in a warning; FMPy's
+        # simulate_ssp would wire an unconnected input connector to a stray source), every
+        # scalar output, and the wired elements of output arrays
+        inputs = [v for v in inputs if (comp, v.name) in wired]
+        outputs = [v for v in outputs if "[" not in v.name or (comp, v.name) in wired]
+        for kind, variables, cx in (("input", inputs, 0.0), ("output", outputs, 1.0)):
+            for v in variables:
+                c = ET.SubElement(conns, q("ssd", "Connector"), {"name": v.name, "kind": kind})
+                vtype = "Integer" if v.type == "Enumeration" else v.type
+                attrs = {"unit": v.unit} if v.unit else {}
+                ET.SubElement(c, q("ssc", vtype), attrs)
+                if v.unit:
+                    used_units[v.unit] = md.unitDefinitions
+                cy = connector_y(variables, v.name)
+                ET.SubElement(c, q("ssd", "ConnectorGeometry"), {"x": fmt(cx), "y": f"{cy:.4f}"})
+                geometry[(comp, v.name)] = (x1 + cx * (x2 - x1), y1 + cy * (y2 - y1))
+                kinds[(comp, v.name)] = kind
+        ET.SubElement(el, q("ssd", "ElementGeometry"),
+                      {"x1": fmt(x1), "y1": fmt(y1), "x2": fmt(x2), "y2": fmt(y2)})
+    connections = ET.SubElement(system, q("ssd", "Connections"))
+    order = list(components)
+    for a, ca, b, cb in wires:
+        for key in ((a, ca), (b, cb)):
+            if key not in kinds:
+                raise SystemExit(f"{name}: {key[0]}.{key[1]} is not a port of {components[key[0]]}")
+        el = ET.SubElement(connections, q("ssd", "Connection"), {
+            "startElement": a, "startConnector": ca, "endElement": b, "endConnector": cb})
+        if order.index(a) > order.index(b):  # a feedback wire: route it below the blocks
+            (xa, ya), (xb, yb) = geometry[(a, ca)], geometry[(b, cb)]
+            xs = [xa + 3, xa + 3, xb - 3, xb - 3]
+            ys = [ya, FEEDBACK_Y, FEEDBACK_Y, yb]
+            ET.SubElement(el, q("ssd", "ConnectionGeometry"),
+                          {"pointsX": " ".join(fmt(x) for x in xs),
+                           "pointsY": " ".join(fmt(y) for y in ys)})
+    units = ET.SubElement(root, q("ssd", "Units"))
+    for unit in sorted(used_units):
+        definitions = {u.name: u for u in used_units[unit]}
+        u_el = ET.SubElement(units, q("ssc", "Unit"), {"name": unit})
+        base = definitions[unit].baseUnit
+        exps = {k: getattr(base, k) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+                if getattr(base, k, 0)}
+        ET.SubElement(u_el, q("ssc", "BaseUnit"), {k: str(e) for k, e in exps.items()})
+    ET.SubElement(root, q("ssd", "DefaultExperiment"), {"startTime": "0", "stopTime": "10"})
+    ET.indent(root)
+    return root
+
+
+def render(name: str) -> bytes:
+    """The .ssd file's bytes."""
+    return ET.tostring(write_system(name), encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def main(argv: list[str]) -> int:
+    """Write every system whose FMUs are built (or the ones named)."""
+    names = argv or list(SYSTEMS)
+    for name in names:
+        missing = [f for f in SYSTEMS[name][1].values() if not (FMUS / f"{f}.fmu").exists()]
+        if missing:
+            print(f"skipped {name}: {', '.join(missing)} not built")
+            continue
+        (HERE / f"{name}.ssd").write_bytes(render(name))
+        print(f"wrote ssp/{name}.ssd")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

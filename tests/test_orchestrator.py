@@ -1,0 +1,265 @@
+"""The orchestrator: reading and checking systems, ordering, masters, results, CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssv
+from fmpy.util import read_csv
+from lxml import etree
+
+import orchestrator
+from orchestrator.__main__ import main as cli
+from orchestrator.master import AlgebraicLoop, Master, gauss_seidel_order
+from orchestrator.pack import pack
+from orchestrator.system import SystemProblems, load_system
+from tests.conftest import ROOT, fmu_file
+from tests.ssd_helpers import write_ssd, write_ssv
+
+CONTROLLERS = ROOT / "ssp" / "controllers.ssd"
+
+
+def schema() -> etree.XMLSchema:
+    import fmpy
+
+    xsd = Path(fmpy.__file__).parent / "ssp" / "schema" / "SystemStructureDescription.xsd"
+    return etree.XMLSchema(file=str(xsd))
+
+
+@pytest.mark.parametrize("ssd", sorted((ROOT / "ssp").glob("*.ssd")), ids=lambda p: p.name)
+def test_system_files_validate_against_the_ssp_schema(ssd: Path) -> None:
+    s = schema()
+    assert s.validate(etree.parse(str(ssd))), s.error_log
+
+
+def test_controller_chain_is_read_and_checked() -> None:
+    with load_system(CONTROLLERS) as system:
+        assert list(system.components) == ["gait", "com", "am", "push"]
+        assert len(system.connections) == 103
+        assert any("com_x_meas" in w for w in system.warnings)  # undriven inputs are listed
+
+
+def test_wiring_problems_are_all_reported_with_component_and_variable(tmp_path: Path) -> None:
+    ssd = write_ssd(tmp_path / "bad.ssd", {"gait": "GaitPlanner", "am": "AngularMomentum",
+                                           "push": "Push"}, [
+        ("gait", "no_such_port", "am", "theta"),       # unknown variable
+        ("am", "theta", "gait", "zmp_ref"),            # input -> output
+        ("gait", "stance", "am", "theta_rate"),        # Integer -> Real
+        ("push", "push_force", "am", "com_x_in"),      # N -> m
+    ])
+    with pytest.raises(SystemProblems) as e:
+        load_system(ssd)
+    text = "\n".join(e.value.problems)
+    assert len(e.value.problems) == 4
+    assert "component gait: no variable 'no_such_port'" in text
+    assert "causality must go output -> input" in text
+    assert "type mismatch, gait.stance is Integer but am.theta_rate is Real" in text
+    assert "unit mismatch, push.push_force is in N but am.com_x_in is in m" in text
+    assert all(str(ssd) in p for p in e.value.problems)
+
+
+def test_missing_fmu_and_duplicate_names_are_reported(tmp_path: Path) -> None:
+    ssd = tmp_path / "dup.ssd"
+    write_ssd(ssd, {"a": "Push"}, [])
+    text = ssd.read_text().replace("</ssd:Elements>",
+                                   '<ssd:Component name="a" source="x.fmu"/>'
+                                   '<ssd:Component name="b" source="missing.fmu"/></ssd:Elements>')
+    ssd.write_text(text)
+    with pytest.raises(SystemProblems) as e:
+        load_system(ssd)
+    assert any("component a: duplicate component name" in p for p in e.value.problems)
+    assert any("component b:" in p and "missing.fmu: file not found" in p
+               for p in e.value.problems)
+
+
+def test_parameter_set_and_set_are_applied(tmp_path: Path) -> None:
+    ssv = write_ssv(tmp_path / "p.ssv", {"gait.n_steps": 2, "push.force": 2.5})
+    result = orchestrator.run(CONTROLLERS, stop_time=3.0, parameter_sets=[ssv],
+                              set={"push.force": "7.5", "push.t_start": "1.0"})
+    L = 0.04
+    assert result.data["gait.zmp_ref"][-1] == pytest.approx(1.5 * L)  # 2 steps, then midpoint
+    assert result.data["push.push_force"].max() == 7.5  # --set wins over the parameter set
+    assert result.metadata["components"]["gait"]["parameters"]["n_steps"] == 2
+
+
+@pytest.mark.parametrize("item,needle", [
+    ("com.no_such=1", "component com: no variable 'no_such'"),
+    ("nope.force=1", "no component 'nope'"),
+    ("push.force=abc", "push.force: 'abc' is not a valid Real value"),
+    ("com.horizon=1.5", "com.horizon: '1.5' is not a valid Integer value"),
+    ("com.com_x=1", "variable com_x is a output, not a parameter"),
+])
+def test_bad_set_is_refused_by_name(item: str, needle: str, capsys: pytest.CaptureFixture) -> None:
+    assert cli(["run", str(CONTROLLERS), "--stop-time", "0.1", "--set", item]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+
+
+def chain(tmp_path: Path, n: int) -> Path:
+    """com -> am1 -> ... -> amN on com_x, all AM disabled (pure feedthrough)."""
+    comps = {"gait": "GaitPlanner", "com": "Mpc"} | {f"am{i}": "AngularMomentum"
+                                                     for i in range(1, n + 1)}
+    wires = [("gait", f"zmp_preview[{j}]", "com", f"zmp_preview[{j}]") for j in range(1, 101)]
+    wires.append(("com", "com_x", "am1", "com_x_in"))
+    wires += [(f"am{i}", "com_x_cmd", f"am{i + 1}", "com_x_in") for i in range(1, n)]
+    # declare the chain in reverse, so that the order must come from the graph
+    comps = dict(reversed(list(comps.items())))
+    return write_ssd(tmp_path / "chain.ssd", comps, wires)
+
+
+def test_feedthrough_chain_adds_no_delay_under_gauss_seidel(tmp_path: Path) -> None:
+    ssd = chain(tmp_path, 3)
+    sets = {f"am{i}.enabled": "false" for i in range(1, 4)}
+    gs = orchestrator.run(ssd, stop_time=3.0, set=sets)
+    assert gs.metadata["master"]["order"] == ["gait", "com", "am1", "am2", "am3"]
+    assert np.array_equal(gs.data["am3.com_x_cmd"], gs.data["com.com_x"])
+    jac = orchestrator.run(ssd, stop_time=3.0, set=sets, master="jacobi")
+    # Jacobi: one step of delay per wire into a feedthrough block (3 here)
+    assert np.array_equal(jac.data["am3.com_x_cmd"][3:], jac.data["com.com_x"][:-3])
+
+
+def test_gauss_seidel_and_jacobi_differ_by_one_step(tmp_path: Path) -> None:
+    gs = orchestrator.run(CONTROLLERS, stop_time=4.0)
+    jac = orchestrator.run(CONTROLLERS, stop_time=4.0, master="jacobi")
+    # gait -> com: under Jacobi the MPC sees the planner's outputs one step later
+    assert np.array_equal(jac.data["com.com_x"][1:], gs.data["com.com_x"][:-1])
+    assert not np.array_equal(jac.data["com.com_x"], gs.data["com.com_x"])
+    # a source with no inputs is the same under both
+    assert np.array_equal(jac.data["gait.zmp_ref"], gs.data["gait.zmp_ref"])
+
+
+def test_algebraic_loop_is_reported_with_its_path(tmp_path: Path) -> None:
+    ssd = write_ssd(tmp_path / "loop.ssd", {"a": "AngularMomentum", "b": "AngularMomentum"},
+                    [("a", "com_x_cmd", "b", "com_x_in"), ("b", "com_x_cmd", "a", "com_x_in")])
+    with load_system(ssd) as system, pytest.raises(AlgebraicLoop) as e:
+        gauss_seidel_order(system)
+    assert e.value.path[0] == e.value.path[-1]
+    assert {"a.com_x_cmd", "b.com_x_in", "b.com_x_cmd", "a.com_x_in"} <= set(e.value.path)
+    assert "algebraic loop" in e.value.problems[0]
+
+
+def test_a_cycle_without_feedthrough_is_cut_at_the_feedback_wire(tmp_path: Path) -> None:
+    """am feeds the MPC's measured input back: a cycle, but not an algebraic one."""
+    wires = [("gait", f"zmp_preview[{j}]", "com", f"zmp_preview[{j}]") for j in range(1, 101)]
+    wires += [("com", "com_x", "am", "com_x_in"), ("am", "com_x_cmd", "com", "com_x_meas")]
+    ssd = write_ssd(tmp_path / "cycle.ssd", {"gait": "GaitPlanner", "com": "Mpc",
+                                             "am": "AngularMomentum"}, wires)
+    with load_system(ssd) as system:
+        assert gauss_seidel_order(system) == ["gait", "com", "am"]
+
+
+def test_replace_swaps_a_block_and_checks_its_ports(tmp_path: Path) -> None:
+    swapped = orchestrator.run(CONTROLLERS, stop_time=2.0,
+                               replace={"com": fmu_file("PreviewControl")})
+    assert swapped.metadata["components"]["com"]["model"] == "PreviewControl"
+    assert any("zmp_ref" in w for w in swapped.metadata["warnings"])
+    with pytest.raises(SystemProblems) as e:
+        orchestrator.run(CONTROLLERS, stop_time=1.0, replace={"com": fmu_file("Push")})
+    assert any("component com: no variable 'zmp_preview[1]'" in p for p in e.value.problems)
+    assert any("component com: no variable 'com_x'" in p for p in e.value.problems)
+
+
+def test_results_are_kept_up_to_a_failure(tmp_path: Path) -> None:
+    """Footholds of 1e308 m: once the second step (t = 1.5 s) enters the MPC's 1 s preview,
+    at t = 0.52 s, its CoM overflows and its doStep fails. The run stops there, with the
+    results so far in the CSV and the reason, naming component, variable and time, kept."""
+    out = tmp_path / "r.csv"
+    result = orchestrator.run(CONTROLLERS, stop_time=5.0, output=out,
+                              set={"gait.step_length": "1e308"})
+    assert not result.completed
+    assert result.stop_reason.startswith("component com: fmi2DoStep returned error at t = 0.52")
+    assert "variable com_x" in result.stop_reason
+    on_disk = read_csv(str(out))
+    assert on_disk["time"][-1] == pytest.approx(0.52)
+    assert len(on_disk) == len(result.data) == 53
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["stop_reason"] == result.stop_reason and meta["completed"] is False
+
+
+def test_csv_and_sidecar_describe_the_run(tmp_path: Path) -> None:
+    out = tmp_path / "r.csv"
+    result = orchestrator.run(CONTROLLERS, stop_time=1.0, output=out)
+    on_disk = read_csv(str(out))
+    for name in ("com.com_x", "gait.zmp_ref", "am.com_x_cmd"):
+        np.testing.assert_array_equal(on_disk[name], result.data[name])
+    meta = json.loads(out.with_suffix(".json").read_text())
+    from fmpy import read_model_description
+
+    assert meta["components"]["com"]["guid"] == read_model_description(
+        str(fmu_file("Mpc"))).guid
+    assert meta["master"] == {"algorithm": "gauss-seidel", "order": ["gait", "com", "am", "push"],
+                              "step": 0.01, "start_time": 0.0, "stop_time": 1.0}
+
+
+def test_fmpy_simulate_ssp_agrees_with_our_jacobi_master(tmp_path: Path) -> None:
+    """FMPy's own fixed-step Jacobi master on our .ssp. The step is 2⁻⁷ s, exactly
+    representable, so that FMPy's accumulated time and ours fall on the same instants."""
+    ssp = pack(CONTROLLERS, tmp_path / "controllers.ssp")
+    h = 2.0**-7
+    ssv = write_ssv(tmp_path / "h.ssv", {"gait.sample_time": h, "com.sample_time": h,
+                                         "push.t_start": 2.0, "push.shape": 2})
+    theirs = simulate_ssp(str(ssp), stop_time=6.0, step_size=h,
+                          parameter_set=read_ssv(str(ssv)))
+    ours = orchestrator.run(ssp, stop_time=6.0, step=h, master="jacobi", parameter_sets=[ssv])
+    n = len(ours.data) - 1
+    assert len(theirs) == n
+    # FMPy labels the values after the step from t with t; ours are labelled t + h.
+    np.testing.assert_allclose(theirs["time"] + h, ours.data["time"][1:], rtol=0, atol=1e-12)
+    compared = 0
+    for name in theirs.dtype.names[1:]:
+        if name in ours.data.dtype.names:
+            np.testing.assert_allclose(theirs[name].astype(float),
+                                       ours.data[name][1:].astype(float), rtol=0, atol=1e-12,
+                                       err_msg=name)
+            compared += 1
+    assert compared > 100
+
+
+def test_master_refuses_bad_time_settings(tmp_path: Path) -> None:
+    with load_system(CONTROLLERS) as system:
+        for kwargs, needle in (({"stop_time": 0.0}, "must be after the start time"),
+                               ({"step": 0.0}, "must be > 0"),
+                               ({"stop_time": 1.005}, "does not divide")):
+            with pytest.raises(SystemProblems) as e:
+                Master(system, **kwargs)
+            assert needle in e.value.problems[0]
+        # the CoM generators refuse a step other than their sample time: the run stops there
+        short = Master(system, stop_time=0.055, allow_short_last_step=True).run()
+        assert not short.completed and "sample_time" in short.stop_reason
+    ssd = write_ssd(tmp_path / "s.ssd", {"gait": "GaitPlanner", "push": "Push"}, [])
+    with load_system(ssd) as system:
+        short = Master(system, stop_time=0.055, allow_short_last_step=True).run()
+        assert short.completed and short.data["time"][-1] == 0.055
+
+
+def test_cli_run_writes_results_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out, png = tmp_path / "r.csv", tmp_path / "r.png"
+    assert cli(["run", str(CONTROLLERS), "--stop-time", "1", "--output", str(out),
+                "--plot", str(png), "--plot-variable", "com.zmp"]) == 0
+    assert out.exists() and png.stat().st_size > 1000
+    assert "completed: 100 steps" in capsys.readouterr().out
+
+
+def test_diagram_draws_every_block_and_port(tmp_path: Path) -> None:
+    svg = tmp_path / "d.svg"
+    assert cli(["diagram", str(CONTROLLERS), "-o", str(svg)]) == 0
+    root = etree.parse(str(svg)).getroot()
+    texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
+    for label in ("gait", "com", "am", "push", "zmp_preview[1..100]", "com_x_cmd"):
+        assert label in texts
+    assert len(list(root.iter("{http://www.w3.org/2000/svg}polyline"))) == 4
+
+
+@pytest.mark.parametrize("ssd", sorted((ROOT / "ssp").glob("*.ssd")), ids=lambda p: p.name)
+def test_system_files_are_what_the_generator_writes(ssd: Path) -> None:
+    """ssp/generate.py and the committed .ssd files agree (regenerate after a wiring change)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("generate", ROOT / "ssp" / "generate.py")
+    generate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generate)
+    assert generate.render(ssd.stem) == ssd.read_bytes()
