@@ -53,8 +53,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         master = Master(system, args.start_time, args.stop_time, args.step, args.master,
                         args.record or None, args.allow_short_last_step)
         result = master.run(args.output)
-    print(f"{result.stop_reason}: {len(result.data) - 1} steps to t = "
-          f"{result.data['time'][-1]:g} s in {result.metadata['wall_time_s']:.2f} s")
+    if len(result.data):
+        print(f"{result.stop_reason}: {len(result.data) - 1} steps to t = "
+              f"{result.data['time'][-1]:g} s in {result.metadata['wall_time_s']:.2f} s",
+              file=sys.stdout if result.completed else sys.stderr)
+    else:
+        print(f"error: {result.stop_reason}", file=sys.stderr)
     if args.output:
         print(f"wrote {args.output} and {Path(args.output).with_suffix('.json')}")
     if args.plot:

@@ -93,13 +93,15 @@ def gauss_seidel_order(system: System) -> list[str]:
 
 @dataclass
 class _Group:
-    """One type's worth of a component's inputs or outputs, with its ctypes buffers."""
+    """One type's worth of a component's inputs or outputs, with its ctypes buffers and the
+    FMI function that moves them, bound once."""
 
     ports: list[Port]
     vr: ctypes.Array
     buffer: ctypes.Array
     view: np.ndarray
     index: np.ndarray  # positions in the system-wide value array of this type
+    call: Callable = None  # fmi2Set<Type> or fmi2Get<Type>, bound when the FMU is loaded
 
 
 def _group(ports: list[Port], index: Sequence[int], kind: str) -> _Group:
@@ -118,6 +120,10 @@ class _Slot:
     instance: FmuInstance
     inputs: dict[str, _Group] = field(default_factory=dict)
     outputs: dict[str, _Group] = field(default_factory=dict)
+    moves_in: list[tuple] = field(default_factory=list)
+    moves_out: list[tuple] = field(default_factory=list)
+    do_step: Callable | None = None
+    handle: object = None
 
 
 @dataclass
@@ -183,6 +189,14 @@ class Master:
                                       for r in unknown])
             names = list(record)
         self.columns = names
+        # for each type: (row positions, value-array positions) of the recorded columns
+        self._record = {}
+        for kind in ("Real", "Integer", "Boolean"):
+            pairs = [(j, self.position[n][1]) for j, n in enumerate(names, start=1)
+                     if self.position[n][0] == kind]
+            if pairs:
+                self._record[kind] = (np.array([p[0] for p in pairs]),
+                                      np.array([p[1] for p in pairs]))
         self.values = {t: np.zeros(len(ps), dtype=np.float64 if t == "Real" else np.int32)
                        for t, ps in wanted.items()}
 
@@ -211,6 +225,17 @@ class Master:
                 mine = [(i, p) for i, p in enumerate(ports) if p.component == slot.name]
                 if mine:
                     slot.outputs[kind] = _group([p for _, p in mine], [i for i, _ in mine], kind)
+            fmu = slot.instance.fmu
+            for kind, g in slot.inputs.items():
+                g.call = getattr(fmu, f"fmi2Set{kind}")
+            for kind, g in slot.outputs.items():
+                g.call = getattr(fmu, f"fmi2Get{kind}")
+            slot.moves_in = [(g.call, g.vr, len(g.ports), g.buffer, self.values[k], g.index,
+                              g.view) for k, g in slot.inputs.items()]
+            slot.moves_out = [(g.call, g.vr, len(g.ports), g.buffer, self.values[k], g.index,
+                               g.view) for k, g in slot.outputs.items()]
+            slot.do_step = fmu.fmi2DoStep
+            slot.handle = fmu.component
         return slots
 
     def _initialize(self, slots: list[_Slot]) -> None:
@@ -228,21 +253,17 @@ class Master:
 
     # ----------------------------------------------------------------------------- hot path
 
-    def _set_inputs(self, slot: _Slot) -> None:
-        fmu = slot.instance.fmu
-        for kind, g in slot.inputs.items():
-            np.take(self.values[kind], g.index, out=g.view)
-            setter = {"Real": fmu.fmi2SetReal, "Integer": fmu.fmi2SetInteger,
-                      "Boolean": fmu.fmi2SetBoolean}[kind]
-            setter(fmu.component, g.vr, len(g.ports), g.buffer)
+    @staticmethod
+    def _set_inputs(slot: _Slot) -> None:
+        for call, vr, n, buffer, values, index, view in slot.moves_in:
+            values.take(index, out=view)
+            call(slot.handle, vr, n, buffer)
 
-    def _get_outputs(self, slot: _Slot) -> None:
-        fmu = slot.instance.fmu
-        for kind, g in slot.outputs.items():
-            getter = {"Real": fmu.fmi2GetReal, "Integer": fmu.fmi2GetInteger,
-                      "Boolean": fmu.fmi2GetBoolean}[kind]
-            getter(fmu.component, g.vr, len(g.ports), g.buffer)
-            self.values[kind][g.index] = g.view
+    @staticmethod
+    def _get_outputs(slot: _Slot) -> None:
+        for call, vr, n, buffer, values, index, view in slot.moves_out:
+            call(slot.handle, vr, n, buffer)
+            values[index] = view
 
     # ---------------------------------------------------------------------------- the loop
 
@@ -258,7 +279,12 @@ class Master:
         t = self.start_time
         try:
             slots = self._start()
-            self._initialize(slots)
+            try:
+                self._initialize(slots)
+            except FMICallException as e:
+                logged = "; ".join(m for s in slots for m in s.instance.errors())
+                why = f"initialization failed: {e}" + (f": {logged}" if logged else "")
+                raise _Fault(why) from e
             rows.append(self._row(t))
             if writer:
                 writer.add(rows[-1])
@@ -311,7 +337,7 @@ class Master:
 
     def _do_step(self, slot: _Slot, t: float, h: float) -> None:
         try:
-            slot.instance.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            slot.do_step(slot.handle, t, h, 1)
         except FMICallException as e:
             status = {3: "error", 4: "fatal"}.get(e.status, str(e.status))
             logged = "; ".join(slot.instance.errors()[-3:])
@@ -329,9 +355,8 @@ class Master:
     def _row(self, t: float) -> np.ndarray:
         row = np.empty(1 + len(self.columns))
         row[0] = t
-        for j, name in enumerate(self.columns, start=1):
-            kind, i = self.position[name]
-            row[j] = self.values[kind][i]
+        for kind, (where, index) in self._record.items():
+            row[where] = self.values[kind][index]
         return row
 
     def _named_values(self) -> dict[str, float]:

@@ -109,7 +109,19 @@ def base_type(variable: object) -> str:
 
 
 def parse_value(variable: object, text: str | Value, where: str) -> Value:
-    """A parameter value converted to the variable's type; ValueError names `where`."""
+    """A parameter value converted to the variable's type and checked against its declared
+    range; ValueError names `where`."""
+    value = _convert(variable, text, where)
+    if not isinstance(value, bool):
+        lo, hi = (None if b is None else float(b) for b in (variable.min, variable.max))
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise ValueError(f"{where}: {value!r} is outside the declared range "
+                             f"[{lo if lo is not None else '-inf'}, "
+                             f"{hi if hi is not None else 'inf'}]")
+    return value
+
+
+def _convert(variable: object, text: str | Value, where: str) -> Value:
     kind = base_type(variable)
     try:
         if kind == "Real":
