@@ -1,12 +1,14 @@
 /* AngularMomentum: the paper's theta feedback on the CoM reference (Section IV).
- * Python reference and the two modes: controller_fmu/angular_momentum.py. */
+ * A positive gain moves the CoM against the tilt. The three modes (offset, increment,
+ * acceleration) are described in controller_fmu/angular_momentum.py, the Python reference. */
 #include "block.h"
 
-#define MODE_PAPER 0
-#define MODE_ACCELERATION 1
+#define MODE_OFFSET 0
+#define MODE_INCREMENT 1
+#define MODE_ACCELERATION 2
 
 typedef struct {
-    double x_am; /* offset added to the CoM position (m) */
+    double x_am; /* accumulated offset (m), modes increment and acceleration */
     double v_am; /* its rate (m/s), mode acceleration */
 } AmData;
 
@@ -20,32 +22,46 @@ fmi2Status model_init(ModelInstance *m) {
     return fmi2OK;
 }
 
+static double offset(const ModelInstance *m) {
+    const AmData *d = (const AmData *)m->data;
+    if (!m->b[B_enabled]) return 0.0;
+    return m->i[I_mode] == MODE_OFFSET ? -m->r[R_gain] * m->r[R_theta] : d->x_am;
+}
+
+static double velocity(const ModelInstance *m) {
+    const AmData *d = (const AmData *)m->data;
+    if (!m->b[B_enabled]) return 0.0;
+    switch (m->i[I_mode]) {
+    case MODE_OFFSET: return -m->r[R_gain] * m->r[R_theta_rate];
+    case MODE_INCREMENT: return -m->r[R_gain] * m->r[R_theta];
+    default: return d->v_am;
+    }
+}
+
 static double acceleration(const ModelInstance *m) {
     const AmData *d = (const AmData *)m->data;
     const double w = m->r[R_washout_frequency];
-    if (!m->b[B_enabled]) return 0.0;
-    if (m->i[I_mode] == MODE_PAPER) return m->r[R_gain] * m->r[R_theta_rate];
-    return m->r[R_gain] * m->r[R_theta] + m->r[R_rate_gain] * m->r[R_theta_rate] -
+    if (!m->b[B_enabled] || m->i[I_mode] == MODE_OFFSET) return 0.0;
+    if (m->i[I_mode] == MODE_INCREMENT) return -m->r[R_gain] * m->r[R_theta_rate];
+    return -m->r[R_gain] * m->r[R_theta] - m->r[R_rate_gain] * m->r[R_theta_rate] -
            w * w * d->x_am - 2.0 * w * d->v_am;
 }
 
 void model_outputs(ModelInstance *m) {
-    const AmData *d = (const AmData *)m->data;
-    double v = 0.0;
-    if (m->b[B_enabled]) v = m->i[I_mode] == MODE_PAPER ? m->r[R_gain] * m->r[R_theta] : d->v_am;
-    m->r[R_com_x_cmd] = m->r[R_com_x_in] + d->x_am;
-    m->r[R_com_vx_cmd] = m->r[R_com_vx_in] + v;
+    const double x_am = offset(m);
+    m->r[R_com_x_cmd] = m->r[R_com_x_in] + x_am;
+    m->r[R_com_vx_cmd] = m->r[R_com_vx_in] + velocity(m);
     m->r[R_com_ax_cmd] = m->r[R_com_ax_in] + acceleration(m);
-    m->r[R_x_am] = d->x_am;
+    m->r[R_x_am] = x_am;
 }
 
 fmi2Status model_step(ModelInstance *m, double t, double h) {
     AmData *d = (AmData *)m->data;
     double a;
     (void)t;
-    if (!m->b[B_enabled]) return fmi2OK;
-    if (m->i[I_mode] == MODE_PAPER) {
-        d->x_am += m->r[R_gain] * m->r[R_theta] * h;
+    if (!m->b[B_enabled] || m->i[I_mode] == MODE_OFFSET) return fmi2OK;
+    if (m->i[I_mode] == MODE_INCREMENT) {
+        d->x_am -= m->r[R_gain] * m->r[R_theta] * h;
         return fmi2OK;
     }
     a = acceleration(m);
