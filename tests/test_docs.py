@@ -24,7 +24,7 @@ def table_of(block: str) -> dict[str, list[str]]:
     return rows
 
 
-@pytest.mark.parametrize("block", BLOCKS)
+@pytest.mark.parametrize("block", [*BLOCKS, "NaoSagittal"])
 def test_every_variable_is_documented_with_causality_and_unit(block: str) -> None:
     rows = table_of(block)
     md = read_model_description(str(fmu_file(block)))

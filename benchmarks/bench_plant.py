@@ -1,0 +1,181 @@
+"""Plant benchmark: a 10 s walk (GaitPlanner + Mpc commands, precomputed) stepped through
+fmpy's FMU2Slave and through the plain NaoSagittal class; and the substep convergence study.
+
+    python benchmarks/bench_plant.py                 # speed (real-time ratios, cost/substep)
+    python benchmarks/bench_plant.py --convergence   # substeps study (docs/plant.md)
+    python benchmarks/bench_plant.py --servo         # servo response (docs/plant.md)
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from plant_fmu.model import NaoParams, NaoSagittal, PlantInputs  # noqa: E402
+from tests.plant_helpers import Slave, T, fmu_path, pivot_run, walk_commands  # noqa: E402
+
+WALK_S = 10.0
+
+
+def commands() -> list[dict[str, float]]:
+    """Inputs of a 10 s walk (8 steps, then standing), with a 0.1 s push of 4 N at 6 s."""
+    out = []
+    for t, cmd in walk_commands(n_extra=WALK_S - 5.1):
+        cmd["push_force"] = 4.0 if 6.0 <= t < 6.1 else 0.0
+        out.append(cmd)
+    return out[: int(round(WALK_S / T))]
+
+
+def bench_fmu(cmds: list[dict[str, float]]) -> float:
+    """Wall time (s) of the walk through fmpy (inputs set by value reference, as a host)."""
+    from fmpy import extract, read_model_description
+
+    path = fmu_path()
+    md = read_model_description(str(path))
+    s = Slave(extract(str(path)), md)
+    s.init()
+    real_names = [n for n in cmds[0] if n != "stance"]
+    real_vrs = [s.vr[n] for n in real_names]
+    out_vrs = [s.vr[n] for n in ("com_x", "com_z", "com_vx", "com_ax", "theta", "theta_rate",
+                                 "cop_x", "normal_force")]
+    stance_vr = [s.vr["stance"]]
+    fmu = s.fmu
+    t0 = time.perf_counter()
+    t = 0.0
+    for cmd in cmds:
+        fmu.setReal(real_vrs, [cmd[n] for n in real_names])
+        fmu.setInteger(stance_vr, [cmd["stance"]])
+        fmu.doStep(t, T)
+        fmu.getReal(out_vrs)
+        t += T
+    wall = time.perf_counter() - t0
+    s.free()
+    return wall
+
+
+def bench_class(cmds: list[dict[str, float]], substeps: int | None = None) -> float:
+    """Wall time (s) of the walk with the plain class."""
+    params = NaoParams() if substeps is None else NaoParams(substeps=substeps)
+    model = NaoSagittal(params)
+    inputs = [PlantInputs(**c) for c in cmds]
+    t0 = time.perf_counter()
+    for u in inputs:
+        model.step(u, T)
+        model.outputs()
+    return time.perf_counter() - t0
+
+
+def speed() -> None:
+    cmds = commands()
+    sim = len(cmds) * T
+    bench_class(cmds[:50])  # warm up imports and caches
+    wall_fmu = min(bench_fmu(cmds) for _ in range(3))
+    wall_cls = min(bench_class(cmds) for _ in range(3))
+    n_sub = NaoParams().substeps
+    print(f"simulated time           : {sim:.2f} s ({len(cmds)} steps of {T} s, "
+          f"{n_sub} substeps each)")
+    print(f"FMU via fmpy FMU2Slave   : {wall_fmu:.3f} s wall, {sim / wall_fmu:.0f}x real time")
+    print(f"plain NaoSagittal class  : {wall_cls:.3f} s wall, {sim / wall_cls:.0f}x real time")
+    print(f"cost per substep (class) : {1e6 * wall_cls / (len(cmds) * n_sub):.1f} us")
+    print(f"FMI overhead per step    : {1e6 * (wall_fmu - wall_cls) / len(cmds):.1f} us")
+    if sim / wall_fmu < 50.0:
+        print("FAIL: the FMU runs less than 50x faster than real time")
+        sys.exit(1)
+
+
+def convergence() -> None:
+    """Walk + push with several substep counts against a fine reference (80 substeps)."""
+    cmds = commands()
+    names = ("com_x", "theta", "cop_x")
+    runs = {}
+    for n in (2, 3, 4, 5, 8, 10, 20, 40, 80):
+        model = NaoSagittal(NaoParams(substeps=n))
+        rows, energy = [], []
+        t0 = time.perf_counter()
+        for c in cmds:
+            model.step(PlantInputs(**c), T)
+            o = model.outputs()
+            rows.append([o[k] for k in names] + [o["fallen"]])
+            energy.append(sum(b.kinetic_energy for b in (model.trunk, model.left.body,
+                                                          model.right.body)))
+        wall = time.perf_counter() - t0
+        quiet = NaoSagittal(NaoParams(substeps=n, initial_stance=1))
+        worst = 0.0
+        for _ in range(300):  # 3 s standing on the left foot
+            quiet.step(PlantInputs(stance=1), T)
+            worst = max(worst, abs(quiet.outputs()["theta"]))
+        runs[n] = (np.array(rows, dtype=float), max(energy), wall, worst)
+    ref = runs[80][0]
+    print("| substeps | dt (ms) | walk fallen | max abs com_x err (mm) | max abs theta err "
+          "(mrad) | RMS cop_x err (mm) | max kinetic energy (mJ) | wall for 10 s (s) "
+          "| single-support stance, max abs theta (rad) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n, (rows, ke, wall, worst) in runs.items():
+        d = rows - ref
+        print(f"| {n} | {10 / n:.3g} | {bool(rows[-1, 3])} | {1e3 * np.max(np.abs(d[:, 0])):.3f} "
+              f"| {1e3 * np.max(np.abs(d[:, 1])):.3f} | {1e3 * np.sqrt(np.mean(d[:, 2] ** 2)):.3f} "
+              f"| {1e3 * ke:.2f} | {wall:.2f} | {worst:.1e} |")
+    print()
+    print("| substeps | pivot: theta rise in 0.2 s (mrad) | rigid-pivot ODE (mrad) | max error / "
+          "max rise |")
+    print("|---|---|---|---|")
+    for n in (2, 3, 4, 5, 8, 10, 20, 40):
+        sim, ode = pivot_run(NaoParams(substeps=n))
+        err = np.max(np.abs(sim - ode)) / np.max(np.abs(ode))
+        print(f"| {n} | {1e3 * sim[-1]:.2f} | {1e3 * ode[-1]:.2f} | {100 * err:.1f} % |")
+    print()
+    print("| substeps | push 1.5x threshold: theta at 0.1 s (mrad) | at 0.2 s | at 0.4 s "
+          "| wall per step while tipping (us) |")
+    print("|---|---|---|---|---|")
+    p = NaoParams()
+    push = 1.5 * p.mass * p.gravity * p.toe_x / p.com_height
+    for n in (2, 3, 4, 5, 8, 10, 20, 40, 80):
+        model = NaoSagittal(NaoParams(substeps=n))
+        theta = []
+        t0 = time.perf_counter()
+        for _ in range(40):
+            model.step(PlantInputs(push_force=push), T)
+            theta.append(model.outputs()["theta"])
+        wall = (time.perf_counter() - t0) / 40
+        print(f"| {n} | {1e3 * theta[9]:.2f} | {1e3 * theta[19]:.2f} | {1e3 * theta[39]:.2f} "
+              f"| {1e6 * wall:.0f} |")
+
+
+def servo() -> None:
+    """Stance servo: gain of com_x to a sinusoidal com_x_cmd (no feed-forward), stiffness."""
+    amp = 0.0005
+    print("| frequency (Hz) | gain com_x / com_x_cmd |")
+    print("|---|---|")
+    for f in (1.0, 2.0, 5.0, 8.0, 10.0, 15.0):
+        model = NaoSagittal(NaoParams(substeps=20))
+        w = 2 * np.pi * f
+        xs = []
+        for k in range(300):
+            model.step(PlantInputs(com_x_cmd=amp * np.sin(w * k * T)), T)
+            xs.append(model.outputs()["com_x"])
+        t = (np.arange(300) + 1) * T
+        sel = t > 1.0
+        basis = np.c_[np.sin(w * t[sel]), np.cos(w * t[sel])]
+        coef = np.linalg.lstsq(basis, np.array(xs)[sel], rcond=None)[0]
+        print(f"| {f:g} | {np.hypot(*coef) / amp:.3f} |")
+    model = NaoSagittal()
+    for _ in range(200):
+        model.step(PlantInputs(push_force=1.0), T)
+    print(f"\nstatic deflection of com_x under a 1 N push: {1e6 * model.outputs()['com_x']:.1f} um")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--convergence", action="store_true")
+    parser.add_argument("--servo", action="store_true")
+    args = parser.parse_args()
+    if args.convergence:
+        convergence()
+    elif args.servo:
+        servo()
+    else:
+        speed()

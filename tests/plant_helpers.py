@@ -1,0 +1,181 @@
+"""Helpers for tests/test_plant.py and benchmarks/bench_plant.py: the built FMU, an fmpy
+slave around it, and the GaitPlanner + Mpc walk that drives the plant."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from plant_fmu.model import NaoParams, NaoSagittal, PlantInputs
+
+ROOT = Path(__file__).resolve().parents[1]
+FMU_PATH = ROOT / "fmus" / "NaoSagittal.fmu"
+SOURCES = sorted((ROOT / "src" / "plant_fmu").glob("*.py")) + [
+    ROOT / "src" / "plant_fmu" / "requirements.txt"
+]
+T = 0.01  # communication step (s)
+
+
+def fmu_path() -> Path:
+    """fmus/NaoSagittal.fmu, checked to exist and to be newer than its sources."""
+    if not FMU_PATH.exists():
+        raise FileNotFoundError(
+            f"{FMU_PATH} is missing: build it with `make fmus` "
+            "(or `python -m plant_fmu.build --out fmus`)"
+        )
+    stale = [s.name for s in SOURCES if s.stat().st_mtime > FMU_PATH.stat().st_mtime]
+    if stale:
+        raise RuntimeError(f"{FMU_PATH} is older than {stale}: rebuild it with `make fmus`")
+    return FMU_PATH
+
+
+class Slave:
+    """An fmpy FMU2Slave of NaoSagittal.fmu, by variable name."""
+
+    def __init__(self, unzip_dir: str, md: object, name: str = "plant") -> None:
+        from ctypes import byref
+
+        from fmpy import fmi2
+        from fmpy.logging import addLoggerProxy
+
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.type = {v.name: v.type for v in md.modelVariables}
+        self.messages: list[tuple[int, str]] = []  # (status, text) logged by the FMU
+
+        def log(_c: object, _name: bytes, status: int, _cat: bytes, message: bytes) -> None:
+            self.messages.append((status, message.decode("utf-8", "replace")))
+
+        cb = fmi2.fmi2CallbackFunctions()
+        cb.logger = fmi2.fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        addLoggerProxy(byref(cb))
+        self._callbacks = (cb, log)  # keep the ctypes objects alive
+        self.fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
+                                  modelIdentifier=md.coSimulation.modelIdentifier,
+                                  instanceName=name)
+        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+        self.time = 0.0
+
+    def logged(self) -> str:
+        """All messages the FMU logged so far, one per line."""
+        return "\n".join(text for _, text in self.messages)
+
+    def set(self, **values: float) -> None:
+        for name, value in values.items():
+            kind = self.type[name]
+            if kind == "Real":
+                self.fmu.setReal([self.vr[name]], [float(value)])
+            elif kind == "Integer":
+                self.fmu.setInteger([self.vr[name]], [int(value)])
+            else:
+                self.fmu.setBoolean([self.vr[name]], [bool(value)])
+
+    def get(self, *names: str) -> list[float]:
+        out = []
+        for name in names:
+            kind = self.type[name]
+            if kind == "Real":
+                out.append(self.fmu.getReal([self.vr[name]])[0])
+            elif kind == "Integer":
+                out.append(self.fmu.getInteger([self.vr[name]])[0])
+            else:
+                out.append(self.fmu.getBoolean([self.vr[name]])[0])
+        return out
+
+    def init(self, **parameters: float) -> None:
+        self.fmu.setupExperiment(startTime=0.0)
+        self.set(**parameters)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def step(self) -> None:
+        self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=T)
+        self.time += T
+
+    def free(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def walk_commands(n_extra: float = 1.0) -> Iterator[tuple[float, dict[str, float]]]:
+    """(t, inputs) of the default GaitPlanner walk with the Mpc's CoM, at the outputs the
+    controllers give at communication point t (held by the plant over [t, t + T])."""
+    from controller_fmu.gait_planner import GaitPlanner
+    from controller_fmu.mpc import Mpc
+
+    gp = GaitPlanner()
+    mpc = Mpc()
+    n = int(round((gp.duration + n_extra) / T))
+    for k in range(n):
+        t = k * T
+        g = gp.outputs(t)
+        m = mpc.outputs()
+        yield t, {
+            "com_x_cmd": m["com_x"], "com_vx_cmd": m["com_vx"], "com_ax_cmd": m["com_ax"],
+            "left_foot_x": float(g["left_foot_x"]), "left_foot_z": float(g["left_foot_z"]),
+            "right_foot_x": float(g["right_foot_x"]), "right_foot_z": float(g["right_foot_z"]),
+            "stance": int(g["stance"]),
+        }
+        mpc.step(np.asarray(g["zmp_preview"]))
+
+
+def run_model(commands: Callable[[int], PlantInputs], n: int,
+              model: NaoSagittal | None = None) -> list[dict[str, float]]:
+    """Step a model n times with commands(k); return its outputs after each step."""
+    model = model or NaoSagittal()
+    out = []
+    for k in range(n):
+        model.step(commands(k), T)
+        out.append(model.outputs())
+    return out
+
+
+def pivot_run(params: NaoParams | None = None, push_factor: float = 1.5,
+              n_steps: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """Push the robot over its toe with push_factor times the analytic tipping force, and
+    from the first step it is on the toe edge with its legs held, return theta(t) - theta(0)
+    over n_steps steps from the plant and from the rigid-body pivot ODE about the toe edge
+    (scipy, initial angular rate from the plant)."""
+    import math
+
+    from scipy.integrate import solve_ivp
+
+    from plant_fmu.model import CORNER_RADIUS, TOE
+
+    p = params or NaoParams()
+    g = p.gravity
+    push = push_factor * p.mass * g * p.toe_x / p.com_height
+    model = NaoSagittal(p)
+    for _ in range(100):
+        model.step(PlantInputs(push_force=push), T)
+        if model.outputs()["contact"] == TOE and model.holding:
+            break
+    else:
+        raise AssertionError("the sole never tipped onto its toe")
+    # Rigid robot pivoting about the toe circle's centre.
+    pivot = np.array(model.left.body.local_to_world((p.toe_x, CORNER_RADIUS)))
+    bodies = [model.trunk, model.left.body, model.right.body]
+    cogs = [np.array(b.local_to_world(b.center_of_gravity)) - pivot for b in bodies]
+    masses = [b.mass for b in bodies]
+    inertia = sum(b.moment + m * c @ c for b, m, c in zip(bodies, masses, cogs, strict=True))
+    theta0 = model.outputs()["theta"]
+    omega0 = -model.outputs()["theta_rate"]  # pymunk angle sense (counter-clockwise)
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        cs, sn = math.cos(y[0]), math.sin(y[0])
+        torque = -sum(m * g * (cs * c[0] - sn * c[1]) for m, c in zip(masses, cogs, strict=True))
+        torque -= push * (sn * cogs[0][0] + cs * cogs[0][1])  # push at the trunk CoM
+        return [y[1], torque / inertia]
+
+    ts = np.arange(1, n_steps + 1) * T
+    ode = solve_ivp(rhs, (0.0, ts[-1]), [0.0, omega0], t_eval=ts, rtol=1e-10, atol=1e-12)
+    sim = []
+    for _ in ts:
+        model.step(PlantInputs(push_force=push), T)
+        if model.outputs()["contact"] != TOE:
+            raise AssertionError("the sole left its toe edge")
+        sim.append(model.outputs()["theta"] - theta0)
+    return np.array(sim), -ode.y[0]
