@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi1 import FMICallException, calloc, free, printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -38,12 +38,49 @@ _next_key = itertools.count(1)
 def _dispatch(env: int | None, instance: bytes, status: int, category: bytes,
               message: bytes) -> None:
     log = _LOGS.get(env or 0)
-    if log is not None:
-        log.append(LogMessage(STATUS[status], category.decode(errors="replace"),
-                              message.decode(errors="replace")))
+    if log is None:  # not one of ours (e.g. fmpy.simulate_fmu): print, as FMPy does
+        printLogMessage(env, instance, status, category, message)
+        return
+    log.append(LogMessage(STATUS[status] if 0 <= status < len(STATUS) else str(status),
+                          (category or b"").decode(errors="replace"),
+                          (message or b"").decode(errors="replace")))
 
 
 _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+_KEPT: list = []
+
+
+def logging_callbacks(log: list) -> tuple[fmi2CallbackFunctions, int]:
+    """fmi2CallbackFunctions whose log messages are appended to `log`, and the key to pass
+    to release_log() once the instance is freed. Every FMU instance in the process must log
+    through this one callback: FMPy's native proxy remembers only the last Python logger
+    registered, so a second, short-lived one would leave it calling freed memory."""
+    key = next(_next_key)
+    _LOGS[key] = log
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _LOGGER
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.componentEnvironment = key
+    addLoggerProxy(byref(callbacks))
+    return callbacks, key
+
+
+def free_instance(fmu: FMU2Slave, model_description: object) -> None:
+    """fmi2FreeInstance and unload the binary; but a PythonFMU instance is kept (terminated,
+    not freed) until the process ends: pythonfmu 0.7's fmi2FreeInstance, run inside a Python
+    host, corrupts the host interpreter's reference counts and the garbage collector crashes
+    on them later (reproduced in our test suite; never seen with the instance kept)."""
+    if (model_description.generationTool or "").startswith("PythonFMU"):
+        _KEPT.append(fmu)
+        return
+    fmu.fmi2FreeInstance(fmu.component)
+    fmu.freeLibrary()
+
+
+def release_log(key: int) -> None:
+    """Stop collecting messages for key (after fmi2FreeInstance)."""
+    _LOGS.pop(key, None)
 
 
 @dataclass
@@ -68,14 +105,7 @@ class FmuInstance:
         self.md = read_model_description(str(self.path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.unzipdir = extract(str(self.path))
-        self._key = next(_next_key)
-        _LOGS[self._key] = self.log
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = _LOGGER
-        self._callbacks.componentEnvironment = self._key
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._callbacks))
+        self._callbacks, self._key = logging_callbacks(self.log)
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.unzipdir,
@@ -142,8 +172,8 @@ class FmuInstance:
             self.fmu.terminate()
         except FMICallException:
             pass
-        self.fmu.freeInstance()
-        _LOGS.pop(self._key, None)
+        free_instance(self.fmu, self.md)
+        release_log(self._key)
         shutil.rmtree(self.unzipdir, ignore_errors=True)
 
     def __enter__(self) -> FmuInstance:

@@ -35,29 +35,26 @@ class Slave:
     """An fmpy FMU2Slave of NaoSagittal.fmu, by variable name."""
 
     def __init__(self, unzip_dir: str, md: object, name: str = "plant") -> None:
-        from ctypes import byref
-
         from fmpy import fmi2
-        from fmpy.logging import addLoggerProxy
 
+        from orchestrator.instance import logging_callbacks
+
+        self.md = md
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.type = {v.name: v.type for v in md.modelVariables}
-        self.messages: list[tuple[int, str]] = []  # (status, text) logged by the FMU
-
-        def log(_c: object, _name: bytes, status: int, _cat: bytes, message: bytes) -> None:
-            self.messages.append((status, message.decode("utf-8", "replace")))
-
-        cb = fmi2.fmi2CallbackFunctions()
-        cb.logger = fmi2.fmi2CallbackLoggerTYPE(log)
-        cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-        cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-        addLoggerProxy(byref(cb))
-        self._callbacks = (cb, log)  # keep the ctypes objects alive
+        self.log: list = []  # LogMessage(status, category, text) logged by the FMU
+        self._callbacks, self._key = logging_callbacks(self.log)
         self.fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
                                   modelIdentifier=md.coSimulation.modelIdentifier,
                                   instanceName=name)
-        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.time = 0.0
+
+    @property
+    def messages(self) -> list[tuple[int, str]]:
+        """(status, text) of each message logged so far (status 3 is fmi2Error)."""
+        codes = {"OK": 0, "Warning": 1, "Discard": 2, "Error": 3, "Fatal": 4, "Pending": 5}
+        return [(codes[m.status], m.text) for m in self.log]
 
     def logged(self) -> str:
         """All messages the FMU logged so far, one per line."""
@@ -97,7 +94,13 @@ class Slave:
 
     def free(self) -> None:
         self.fmu.terminate()
-        self.fmu.freeInstance()
+        self.free_without_terminate()
+
+    def free_without_terminate(self) -> None:
+        from orchestrator.instance import free_instance, release_log
+
+        free_instance(self.fmu, self.md)
+        release_log(self._key)
 
 
 def walk_commands(n_extra: float = 1.0) -> Iterator[tuple[float, dict[str, float]]]:

@@ -268,7 +268,7 @@ def test_fmu_bad_parameter_fails_with_its_name(fmu: tuple, bad: dict) -> None:
         s.init(**bad)
     name = next(iter(bad))
     assert any(status == 3 and name in text for status, text in s.messages), s.logged()
-    s.fmu.freeInstance()
+    s.free_without_terminate()
     ok = Slave(unzip, md, "after")  # the host process goes on
     ok.init()
     ok.step()
