@@ -1,6 +1,6 @@
 """Cost of the co-simulation against direct calls, one table per run.
 
-    python benchmarks/bench_orchestrator.py [--seconds 10]
+    python -m benchmarks.bench_orchestrator [--seconds 10]
 
 1. The full closed loop walking (fmus/walk_mpc.ssp, 10 s) through the orchestrator, against
    the same blocks stepped in one Python loop through direct calls of the Python reference
@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import orchestrator
+from benchmarks.monolithic import run_direct
 from orchestrator.instance import FmuInstance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,14 +90,20 @@ def main() -> None:
     rows = []
     walk = FMUS / "walk_mpc.ssp"
     if walk.exists():
-        from benchmarks.monolithic import run_direct
+        walk_set = [ROOT / "ssp" / "parameters" / "walk.ssv"]
+        def cosim(seconds: float) -> float:
+            return best_of(3, lambda: _timed(lambda: orchestrator.run(
+                walk, stop_time=seconds, parameter_sets=walk_set)))
 
-        cosim = best_of(3, lambda: _timed(lambda: orchestrator.run(walk, stop_time=args.seconds)))
+        whole = cosim(args.seconds)
+        loop = cosim(2 * args.seconds) - whole  # the stepping alone, set-up cancelled
         direct = best_of(3, lambda: _timed(lambda: run_direct(args.seconds)))
-        rows += [("closed loop, orchestrator (s)", cosim),
+        rows += [("closed loop, orchestrator, whole run incl. loading (s)", whole),
+                 ("closed loop, orchestrator, stepping only (s)", loop),
                  ("closed loop, direct Python loop (s)", direct),
-                 ("ratio co-simulation / direct (target <= 1.3)", cosim / direct),
-                 ("real-time factor of the co-simulation (target >= 40)", args.seconds / cosim)]
+                 ("ratio co-simulation (whole run) / direct (target <= 1.3)", whole / direct),
+                 ("real-time factor, whole run (target >= 40)", args.seconds / whole),
+                 ("real-time factor, stepping only", args.seconds / loop)]
     with tempfile.TemporaryDirectory() as tmp:
         ssd = trivial_system(Path(tmp))
         sets = {f"am{i}.enabled": False for i in range(1, 5)}

@@ -89,7 +89,7 @@ def write_diagram(system: str | Path, target: str | Path) -> None:
             continue
         sx, sy = ports[(a, pa)][:2]
         ex, ey = ports[(b, pb)][:2]
-        feedback = bool(points)
+        feedback = ex < sx  # a wire running back against the flow
         if not points:  # orthogonal route through the gap, one lane per wire
             lane = lanes[(a, b)] = lanes.get((a, b), -1) + 1
             mid = sx + (ex - sx) * (0.3 + 0.15 * (lane % 4))

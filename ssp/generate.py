@@ -34,6 +34,7 @@ LAYOUT = {
     "plant": (96, -22, 120, 30),
 }
 FEEDBACK_Y = -32.0  # feedback wires run below the blocks
+LANE_Y = 1.0  # wires from the planner to the plant run under the CoM generator and AM
 
 
 def forward(cg: str) -> list[tuple[str, str, str, str]]:
@@ -140,16 +141,25 @@ def write_system(name: str) -> ET.Element:
                       {"x1": fmt(x1), "y1": fmt(y1), "x2": fmt(x2), "y2": fmt(y2)})
     connections = ET.SubElement(system, q("ssd", "Connections"))
     order = list(components)
+    lanes: dict[tuple[str, str], list[str]] = {}
     for a, ca, b, cb in wires:
         for key in ((a, ca), (b, cb)):
             if key not in kinds:
                 raise SystemExit(f"{name}: {key[0]}.{key[1]} is not a port of {components[key[0]]}")
         el = ET.SubElement(connections, q("ssd", "Connection"), {
             "startElement": a, "startConnector": ca, "endElement": b, "endConnector": cb})
+        (xa, ya), (xb, yb) = geometry[(a, ca)], geometry[(b, cb)]
+        xs = ys = None
         if order.index(a) > order.index(b):  # a feedback wire: route it below the blocks
-            (xa, ya), (xb, yb) = geometry[(a, ca)], geometry[(b, cb)]
             xs = [xa + 3, xa + 3, xb - 3, xb - 3]
             ys = [ya, FEEDBACK_Y, FEEDBACK_Y, yb]
+        elif (a, b) == ("gait", "plant"):  # past com and am: run in a lane under them
+            lane = lanes.setdefault((a, b), [])
+            lane.append(cb)
+            i = len(lane) - 1
+            xs = [xa + 2 + i, xa + 2 + i, xb - 4 - i, xb - 4 - i]
+            ys = [ya, LANE_Y - 1.5 * i, LANE_Y - 1.5 * i, yb]
+        if xs is not None:
             ET.SubElement(el, q("ssd", "ConnectionGeometry"),
                           {"pointsX": " ".join(fmt(x) for x in xs),
                            "pointsY": " ".join(fmt(y) for y in ys)})
