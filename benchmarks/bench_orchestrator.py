@@ -91,30 +91,26 @@ def main() -> None:
     walk = FMUS / "walk_mpc.ssp"
     if walk.exists():
         walk_set = [ROOT / "ssp" / "parameters" / "walk.ssv"]
-        def cosim(seconds: float) -> float:
-            return best_of(3, lambda: _timed(lambda: orchestrator.run(
-                walk, stop_time=seconds, parameter_sets=walk_set)))
-
-        whole = cosim(args.seconds)
-        loop = cosim(2 * args.seconds) - whole  # the stepping alone, set-up cancelled
-        direct = best_of(3, lambda: _timed(lambda: run_direct(args.seconds)))
+        runs = [orchestrator.run(walk, stop_time=args.seconds, parameter_sets=walk_set)
+                for _ in range(5)]
+        assert all(r.completed for r in runs)
+        whole = min(r.metadata["wall_time_s"] for r in runs)
+        loop = min(r.metadata["stepping_wall_time_s"] for r in runs)
+        direct = best_of(5, lambda: _timed(lambda: run_direct(args.seconds)))
         rows += [("closed loop, orchestrator, whole run incl. loading (s)", whole),
                  ("closed loop, orchestrator, stepping only (s)", loop),
                  ("closed loop, direct Python loop (s)", direct),
                  ("ratio co-simulation (whole run) / direct (target <= 1.3)", whole / direct),
+                 ("ratio co-simulation (stepping) / direct", loop / direct),
                  ("real-time factor, whole run (target >= 40)", args.seconds / whole),
                  ("real-time factor, stepping only", args.seconds / loop)]
     with tempfile.TemporaryDirectory() as tmp:
         ssd = trivial_system(Path(tmp))
         sets = {f"am{i}.enabled": False for i in range(1, 5)}
 
-        def stepping(seconds: float) -> float:
-            return best_of(3, lambda: _timed(lambda: orchestrator.run(
-                ssd, stop_time=seconds, set=sets)))
-
-        # the loop alone: the difference of two run lengths cancels loading and set-up
-        orch = (stepping(2 * args.seconds) - stepping(args.seconds)) / steps
-    hand = best_of(3, lambda: hand_loop(4, steps))
+        runs = [orchestrator.run(ssd, stop_time=args.seconds, set=sets) for _ in range(5)]
+        orch = min(r.metadata["stepping_wall_time_s"] for r in runs) / steps
+    hand = best_of(5, lambda: hand_loop(4, steps))
     rows += [("trivial system, orchestrator per step (us)", 1e6 * orch),
              ("trivial system, hand-written FMI loop per step (us)", 1e6 * hand),
              ("orchestrator's own cost per step (us)", 1e6 * (orch - hand)),

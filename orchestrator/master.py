@@ -143,8 +143,7 @@ class Master:
     def __init__(self, system: System, start_time: float = 0.0, stop_time: float = 10.0,
                  step: float = 0.01, algorithm: str = "gauss-seidel",
                  record: Sequence[str] | None = None, allow_short_last_step: bool = False,
-                 stop_when: Callable[[float, dict[str, float]], str | None] | None = None
-                 ) -> None:
+                 stop_on: str | None = None) -> None:
         problems = []
         if not (math.isfinite(start_time) and math.isfinite(stop_time)) or stop_time <= start_time:
             problems.append(f"stop time {stop_time} must be after the start time {start_time}")
@@ -164,7 +163,6 @@ class Master:
         self.algorithm = algorithm
         self.order = gauss_seidel_order(system) if algorithm == "gauss-seidel" else list(
             system.components)
-        self.stop_when = stop_when
         n = (stop_time - start_time) / step
         self.n_steps = max(1, math.ceil(n - 1e-9 * max(1.0, n)))
         # read each step: every scalar output, and the array elements that are wired,
@@ -189,6 +187,10 @@ class Master:
                                       for r in unknown])
             names = list(record)
         self.columns = names
+        if stop_on is not None and stop_on not in self.position:
+            raise SystemProblems([f"stop on {stop_on}: not an output of the system"])
+        self.stop_on = self.position.get(stop_on) if stop_on else None
+        self.stop_on_name = stop_on
         # for each type: (row positions, value-array positions) of the recorded columns
         self._record = {}
         for kind in ("Real", "Integer", "Boolean"):
@@ -225,16 +227,18 @@ class Master:
                 mine = [(i, p) for i, p in enumerate(ports) if p.component == slot.name]
                 if mine:
                     slot.outputs[kind] = _group([p for _, p in mine], [i for i, _ in mine], kind)
+            # FMPy's loaded C functions (argument types set by FMPy), called directly: the
+            # status is checked here, without FMPy's per-call Python wrapper.
             fmu = slot.instance.fmu
             for kind, g in slot.inputs.items():
-                g.call = getattr(fmu, f"fmi2Set{kind}")
+                g.call = getattr(fmu.dll, f"fmi2Set{kind}")
             for kind, g in slot.outputs.items():
-                g.call = getattr(fmu, f"fmi2Get{kind}")
+                g.call = getattr(fmu.dll, f"fmi2Get{kind}")
             slot.moves_in = [(g.call, g.vr, len(g.ports), g.buffer, self.values[k], g.index,
                               g.view) for k, g in slot.inputs.items()]
             slot.moves_out = [(g.call, g.vr, len(g.ports), g.buffer, self.values[k], g.index,
                                g.view) for k, g in slot.outputs.items()]
-            slot.do_step = fmu.fmi2DoStep
+            slot.do_step = fmu.dll.fmi2DoStep
             slot.handle = fmu.component
         return slots
 
@@ -257,12 +261,16 @@ class Master:
     def _set_inputs(slot: _Slot) -> None:
         for call, vr, n, buffer, values, index, view in slot.moves_in:
             values.take(index, out=view)
-            call(slot.handle, vr, n, buffer)
+            if call(slot.handle, vr, n, buffer) > 1:  # worse than fmi2Warning
+                raise _Fault(f"component {slot.name}: {call.__name__} failed: "
+                             + "; ".join(slot.instance.errors()[-3:]))
 
     @staticmethod
     def _get_outputs(slot: _Slot) -> None:
         for call, vr, n, buffer, values, index, view in slot.moves_out:
-            call(slot.handle, vr, n, buffer)
+            if call(slot.handle, vr, n, buffer) > 1:
+                raise _Fault(f"component {slot.name}: {call.__name__} failed: "
+                             + "; ".join(slot.instance.errors()[-3:]))
             values[index] = view
 
     # ---------------------------------------------------------------------------- the loop
@@ -272,7 +280,7 @@ class Master:
         output = Path(output) if output else None
         rows: list[np.ndarray] = []
         reason, completed = "completed", False
-        t0 = wallclock.perf_counter()
+        t0 = t_loop = wallclock.perf_counter()
         writer = _CsvWriter(output, ["time", *self.columns]) if output else None
         slots: list[_Slot] = []
         stepped = 0
@@ -288,6 +296,7 @@ class Master:
             rows.append(self._row(t))
             if writer:
                 writer.add(rows[-1])
+            t_loop = wallclock.perf_counter()
             for k in range(self.n_steps):
                 t = self.start_time + k * self.step
                 h = min(self.step, self.stop_time - t)
@@ -310,11 +319,9 @@ class Master:
                 rows.append(self._row(t))
                 if writer:
                     writer.add(rows[-1])
-                if self.stop_when is not None:
-                    why = self.stop_when(t, self._named_values())
-                    if why:
-                        reason = why
-                        break
+                if self.stop_on is not None and self.values[self.stop_on[0]][self.stop_on[1]]:
+                    reason = f"stopped: {self.stop_on_name} at t = {t:.6g} s"
+                    break
             else:
                 completed = True
         except _Fault as e:
@@ -327,22 +334,23 @@ class Master:
                 slot.instance.close()
             if writer:
                 writer.close()
-            wall = wallclock.perf_counter() - t0
+            end = wallclock.perf_counter()
             last = float(rows[-1][0]) if rows else None
-            self.metadata = self._metadata(reason, completed, last, stepped, wall)
+            self.metadata = self._metadata(reason, completed, last, stepped, end - t0,
+                                           end - t_loop)
             if output:
                 output.with_suffix(".json").write_text(json.dumps(self.metadata, indent=2) + "\n")
         data = np.array([tuple(r) for r in rows], dtype=self._dtype())
         return RunResult(data, reason, completed, output, self.metadata)
 
-    def _do_step(self, slot: _Slot, t: float, h: float) -> None:
-        try:
-            slot.do_step(slot.handle, t, h, 1)
-        except FMICallException as e:
-            status = {3: "error", 4: "fatal"}.get(e.status, str(e.status))
+    @staticmethod
+    def _do_step(slot: _Slot, t: float, h: float) -> None:
+        status = slot.do_step(slot.handle, t, h, 1)
+        if status > 1:  # worse than fmi2Warning
+            name = {2: "discard", 3: "error", 4: "fatal", 5: "pending"}.get(status, str(status))
             logged = "; ".join(slot.instance.errors()[-3:])
-            raise _Fault(f"component {slot.name}: fmi2DoStep returned {status} at t = {t:.6g} s"
-                         + (f": {logged}" if logged else "")) from e
+            raise _Fault(f"component {slot.name}: fmi2DoStep returned {name} at t = {t:.6g} s"
+                         + (f": {logged}" if logged else ""))
 
     def _non_finite(self) -> str | None:
         real = self.values["Real"]
@@ -359,10 +367,6 @@ class Master:
             row[where] = self.values[kind][index]
         return row
 
-    def _named_values(self) -> dict[str, float]:
-        return {name: float(self.values[self.position[name][0]][self.position[name][1]])
-                for name in self.position}
-
     def _dtype(self) -> np.dtype:
         fields = [("time", np.float64)]
         for name in self.columns:
@@ -372,7 +376,7 @@ class Master:
         return np.dtype(fields)
 
     def _metadata(self, reason: str, completed: bool, last: float | None, steps: int,
-                  wall: float) -> dict:
+                  wall: float, stepping: float) -> dict:
         comps = {}
         for name, comp in self.system.components.items():
             comps[name] = {"fmu": str(comp.fmu), "guid": comp.model_description.guid,
@@ -389,6 +393,7 @@ class Master:
             "last_time": last,
             "steps": steps,
             "wall_time_s": wall,
+            "stepping_wall_time_s": stepping,
         }
 
 
