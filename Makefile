@@ -26,7 +26,7 @@ fmus/.built: $(STAMP) $(FMU_SOURCES)
 	touch $@
 
 run: setup
-	$(PY) -m controller_fmu.demo --out out/demo
+	$(PY) -m orchestrator scenario all --output-dir out
 
 test: setup
 	$(PY) -m ruff check src orchestrator ssp tests benchmarks

@@ -67,6 +67,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if result.completed or result.stop_reason.startswith("stopped") else 1
 
 
+def cmd_scenario(args: argparse.Namespace) -> int:
+    from orchestrator.scenario import run_trials
+
+    run_trials(args.trials, args.output_dir, _replacements(args.replace), args.stop_time,
+               args.push_force)
+    print(f"wrote {args.output_dir}/metrics.json")
+    return 0
+
+
 def cmd_diagram(args: argparse.Namespace) -> int:
     from orchestrator.diagram import write_diagram
 
@@ -110,6 +119,15 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--plot-variable", dest="plot_variables", action="append", default=[],
                    metavar="COMP.PORT")
     r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("scenario", help="run the paper's trials (ssp/scenarios/*.toml)")
+    c.add_argument("trials", nargs="+", metavar="TRIAL", help="fig5, fig6, fig7, ... or all")
+    c.add_argument("--output-dir", type=Path, default=Path("out"))
+    c.add_argument("--stop-time", type=float, metavar="S", help="override each trial's")
+    c.add_argument("--replace", action="append", default=[], metavar="COMP=FILE.fmu")
+    c.add_argument("--push-force", type=float, metavar="N",
+                   help="push with this force instead of the scenario's (no bisection)")
+    c.set_defaults(func=cmd_scenario)
 
     d = sub.add_parser("diagram", help="draw the block diagram from the SSD's geometry")
     d.add_argument("system", type=Path)

@@ -1,0 +1,101 @@
+"""The trial figures (matplotlib), each saved as PNG and SVG."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():  # noqa: ANN202 - matplotlib's module
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: object, stem: Path) -> list[Path]:
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    _plt().close(fig)
+    return paths
+
+
+def walk_figure(data: np.ndarray, stem: Path, title: str) -> list[Path]:
+    """ZMP reference, model ZMP, measured CoP, CoM and support polygon; jerk below."""
+    plt = _plt()
+    t = data["time"]
+    fig, (ax, aj) = plt.subplots(2, 1, sharex=True, figsize=(9, 6.5),
+                                 gridspec_kw={"height_ratios": [3, 1]})
+    ax.fill_between(t, data["gait.support_min_x"], data["gait.support_max_x"], color="0.88",
+                    step="post", label="support polygon")
+    ax.plot(t, data["gait.zmp_ref"], "k--", lw=1.2, label="ZMP reference")
+    ax.plot(t, data["com.zmp"], lw=1.2, label="model ZMP (CoM generator)")
+    ax.plot(t, data["plant.cop_x"], lw=0.8, alpha=0.8, label="measured CoP (plant)")
+    ax.plot(t, data["plant.com_x"], lw=1.5, label="measured CoM (plant)")
+    ax.set_ylabel("x (m)")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    aj.plot(t, data["com.com_jerk"], lw=1)
+    aj.set_ylabel("jerk (m/s³)")
+    aj.set_xlabel("time (s)")
+    aj.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, stem)
+
+
+def _push_axes(axes: tuple, data: np.ndarray, push: tuple[float, float], label: str,
+               style: str = "-") -> None:
+    t = data["time"]
+    at, ax = axes
+    at.plot(t, data["plant.theta"], style, lw=1.3, label=label)
+    ax.plot(t, data["plant.com_x"], style, lw=1.3, label=f"CoM, {label}")
+    for a in axes:
+        a.axvspan(push[0], push[0] + push[1], color="tab:red", alpha=0.08)
+
+
+def push_figure(data: np.ndarray, stem: Path, title: str, push: tuple[float, float]) -> list[Path]:
+    """θ, the CoM and the support polygon, with the push window shaded."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    at, ax = axes
+    ax.fill_between(data["time"], data["gait.support_min_x"], data["gait.support_max_x"],
+                    color="0.88", step="post", label="support polygon")
+    _push_axes(axes, data, push, "θ")
+    _finish_push(fig, axes, title, data)
+    return _save(fig, stem)
+
+
+def push_pair_figure(off: np.ndarray, on: np.ndarray, stem: Path, title: str,
+                     push: tuple[float, float]) -> list[Path]:
+    """Figs. 6 and 7 side by side on the same axes."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    axes[1].fill_between(on["time"], on["gait.support_min_x"], on["gait.support_max_x"],
+                         color="0.88", step="post", label="support polygon")
+    _push_axes(axes, off, push, "without the loop (Fig. 6)", "-")
+    _push_axes(axes, on, push, "with the loop (Fig. 7)", "-")
+    _finish_push(fig, axes, title, on)
+    return _save(fig, stem)
+
+
+def _finish_push(fig: object, axes: tuple, title: str, data: np.ndarray) -> None:
+    at, ax = axes
+    at.set_ylabel("θ (rad)")
+    at.set_ylim(-0.1, 0.6)
+    at.axhline(0, color="0.5", lw=0.5)
+    at.set_title(title)
+    at.legend(loc="upper left", fontsize=8)
+    at.grid(alpha=0.3)
+    lo, hi = float(np.min(data["gait.support_min_x"])), float(np.max(data["gait.support_max_x"]))
+    ax.set_ylim(lo - 0.1, hi + 0.1)
+    ax.set_ylabel("x (m)")
+    ax.set_xlabel("time (s)  (push shaded)")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()

@@ -1,0 +1,216 @@
+"""The paper's trials as scenarios: a small TOML file in ssp/scenarios/ naming a system, its
+parameter sets and what to measure. A user makes a new trial by copying one.
+
+    python -m orchestrator scenario fig5|fig6|fig7|...|all [--output-dir out/]
+
+Each trial writes <output-dir>/<name>/results.csv (+ .json), its figure as PNG and SVG, and
+its metrics into <output-dir>/metrics.json, keyed by trial name.
+
+A push trial may ask for `push_force = "auto"`: the push is then chosen from measured
+capacities — the largest force survived, found by bisection, with the loop switch (`loop`,
+e.g. am.enabled) off and on — halfway between the two, so that the robot falls without the
+loop and keeps its balance with it, as in the paper's Figs. 6 and 7.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.master import Master
+from orchestrator.metrics import push_metrics, walk_metrics
+from orchestrator.system import SystemProblems, load_system
+
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "ssp" / "scenarios"
+
+
+@dataclass
+class Scenario:
+    """One trial, as read from its TOML file."""
+
+    name: str
+    path: Path
+    title: str
+    system: Path
+    parameter_sets: list[Path]
+    stop_time: float
+    kind: str  # "walk" or "push"
+    setting: str = ""  # "standing" or "walking", for the reader
+    push_force: float | str | None = None  # N, or "auto"
+    loop: str = "am.enabled"
+    loop_on: bool = True  # the loop setting of this trial
+    force_range: tuple[float, float] = (0.0, 40.0)
+    tolerance: float = 0.05
+    fall: str = "plant.fallen"
+    sets: dict[str, object] = field(default_factory=dict)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario file; paths in it are relative to the file. Raises SystemProblems."""
+    path = Path(path)
+    try:
+        spec = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        raise SystemProblems([f"{path}: {e}"]) from e
+    problems = [f"{path}: missing key {k!r}" for k in ("title", "system", "stop_time", "kind")
+                if k not in spec]
+    if spec.get("kind") not in (None, "walk", "push"):
+        problems.append(f"{path}: kind must be 'walk' or 'push'")
+    if problems:
+        raise SystemProblems(problems)
+    base = path.parent
+    return Scenario(
+        name=path.stem, path=path, title=spec["title"], system=base / spec["system"],
+        parameter_sets=[base / p for p in spec.get("parameter_sets", [])],
+        stop_time=float(spec["stop_time"]), kind=spec["kind"], setting=spec.get("setting", ""),
+        push_force=spec.get("push_force"), loop=spec.get("loop", "am.enabled"),
+        loop_on=bool(spec.get("loop_on", True)),
+        force_range=tuple(spec.get("force_range", (0.0, 40.0))),
+        tolerance=float(spec.get("tolerance", 0.05)), fall=spec.get("fall", "plant.fallen"),
+        sets=dict(spec.get("set", {})))
+
+
+def scenario_names() -> list[str]:
+    """The trials in ssp/scenarios/, in name order."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def _run(sc: Scenario, sets: Mapping[str, object], replace: Mapping[str, str] | None,
+         stop_time: float, output: Path | None = None, stop_on: str | None = None,
+         record: list[str] | None = None) -> object:
+    with load_system(sc.system, sc.parameter_sets, {**sc.sets, **sets}, dict(replace or {})) as s:
+        return Master(s, 0.0, stop_time, record=record, stop_on=stop_on).run(output)
+
+
+def _push_window(sc: Scenario, sets: Mapping[str, object],
+                 replace: Mapping[str, str] | None) -> tuple[float, float]:
+    """(t_start, duration) of the push, as the push component is parameterized."""
+    with load_system(sc.system, sc.parameter_sets, {**sc.sets, **sets}, dict(replace or {})) as s:
+        push = s.components["push"]
+        starts = {v.name: v.start for v in push.model_description.modelVariables}
+        t0 = float(push.parameters.get("t_start", starts["t_start"]))
+        return t0, float(push.parameters.get("duration", starts["duration"]))
+
+
+def capacity(sc: Scenario, loop_on: bool, replace: Mapping[str, str] | None = None,
+             stop_time: float | None = None) -> float:
+    """Largest push force (N) survived, by bisection on push.force to sc.tolerance, with the
+    loop switch set to loop_on. Each run stops at the fall."""
+    lo, hi = sc.force_range
+    stop = stop_time or sc.stop_time
+
+    def falls(force: float) -> bool:
+        r = _run(sc, {sc.loop: loop_on, "push.force": force}, replace, stop,
+                 stop_on=sc.fall, record=[sc.fall])
+        if not (r.completed or r.stop_reason.startswith("stopped")):
+            raise SystemProblems([f"{sc.path}: capacity run at {force} N failed: "
+                                  f"{r.stop_reason}"])
+        return bool(np.any(r.data[sc.fall]))
+
+    if falls(lo):
+        return lo
+    if not falls(hi):
+        return hi
+    while hi - lo > sc.tolerance:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if falls(mid) else (mid, hi)
+    return lo
+
+
+def run_scenario(sc: Scenario, out_dir: Path, replace: Mapping[str, str] | None = None,
+                 stop_time: float | None = None, capacities: dict | None = None,
+                 push_force: float | None = None) -> tuple[dict, np.ndarray]:
+    """Run one trial; write its results and figures under out_dir/<name>/. Returns
+    (metrics, data). capacities caches the bisection results between trials; push_force (N)
+    overrides the scenario's push (no bisection)."""
+    from orchestrator import figures
+
+    stop = stop_time or sc.stop_time
+    folder = out_dir / sc.name
+    sets: dict[str, object] = {}
+    extra: dict[str, object] = {}
+    if sc.kind == "push":
+        sets[sc.loop] = sc.loop_on
+        if push_force is not None:
+            sets["push.force"] = float(push_force)
+        elif sc.push_force == "auto":
+            key = (str(sc.system), tuple(map(str, sc.parameter_sets)), stop,
+                   tuple(sorted((replace or {}).items())))
+            if capacities is None:
+                capacities = {}
+            if key not in capacities:
+                capacities[key] = (capacity(sc, False, replace, stop),
+                                   capacity(sc, True, replace, stop))
+            off, on = capacities[key]
+            if not on > off + 2 * sc.tolerance:
+                raise SystemProblems([f"{sc.path}: with the loop the capacity is {on:.3g} N, "
+                                      f"without it {off:.3g} N: no push separates them"])
+            sets["push.force"] = round(0.5 * (off + on), 3)
+            extra = {"capacity_without_loop_n": off, "capacity_with_loop_n": on,
+                     "push_chosen": "halfway between the two capacities"}
+        elif sc.push_force is not None:
+            sets["push.force"] = float(sc.push_force)
+    result = _run(sc, sets, replace, stop, output=folder / "results.csv")
+    if not result.completed:
+        raise SystemProblems([f"{sc.path}: the run stopped early: {result.stop_reason}"])
+    data = result.data
+    if sc.kind == "walk":
+        metrics = walk_metrics(data)
+        figures.walk_figure(data, folder / sc.name, sc.title)
+    else:
+        window = _push_window(sc, sets, replace)
+        metrics = push_metrics(data, window[0] + window[1]) | extra
+        metrics["loop_enabled"] = sc.loop_on
+        figures.push_figure(data, folder / sc.name, sc.title, window)
+    metrics["setting"] = sc.setting
+    metrics["generator"] = result.metadata["components"]["com"]["model"]
+    return metrics, data
+
+
+def run_trials(names: list[str], out_dir: Path, replace: Mapping[str, str] | None = None,
+               stop_time: float | None = None,
+               push_force: float | None = None) -> dict[str, dict]:
+    """Run the named trials (or every one for ['all']); update out_dir/metrics.json and draw
+    the side-by-side figure of each push pair that ran (figN and figN+1, same setting)."""
+    from orchestrator import figures
+
+    if names == ["all"]:
+        names = scenario_names()
+    unknown = [n for n in names if not (SCENARIO_DIR / f"{n}.toml").exists()]
+    if unknown:
+        raise SystemProblems([f"no scenario {n!r} in {SCENARIO_DIR} (have: "
+                              f"{', '.join(scenario_names())})" for n in unknown])
+    out_dir.mkdir(parents=True, exist_ok=True)
+    metrics_file = out_dir / "metrics.json"
+    metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {}
+    capacities: dict = {}
+    done: dict[str, tuple[Scenario, np.ndarray]] = {}
+    for name in names:
+        sc = load_scenario(SCENARIO_DIR / f"{name}.toml")
+        metrics[name], data = run_scenario(sc, out_dir, replace, stop_time, capacities,
+                                           push_force)
+        done[name] = (sc, data)
+        metrics_file.write_text(json.dumps(metrics, indent=2) + "\n")
+        print(f"{name}: {_summary(metrics[name])}")
+    for name, (sc, data) in done.items():
+        if sc.kind == "push" and not sc.loop_on:
+            partner = next((n for n, (s2, _) in done.items() if s2.kind == "push" and s2.loop_on
+                            and s2.setting == sc.setting and s2.system == sc.system), None)
+            if partner:
+                window = _push_window(sc, {"push.force": metrics[name]["push_force_n"]}, replace)
+                figures.push_pair_figure(data, done[partner][1],
+                                         out_dir / f"{name}_{partner}",
+                                         f"Push while {sc.setting}: {name} vs {partner}", window)
+    return metrics
+
+
+def _summary(m: dict) -> str:
+    keys = ("fallen", "zmp_rms_error_m", "cop_rms_error_m", "push_force_n", "theta_max_rad",
+            "time_of_fall_s", "capacity_without_loop_n", "capacity_with_loop_n")
+    return ", ".join(f"{k} {m[k]:.4g}" if isinstance(m[k], float) else f"{k} {m[k]}"
+                     for k in keys if k in m)
