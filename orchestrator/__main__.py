@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestrator.system import SystemProblems
+from orchestrator.system import SystemProblems, load_system
 
 
 def _assignments(items: list[str], flag: str) -> dict[str, str]:
@@ -76,6 +76,69 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    import csv
+
+    from orchestrator import sweep as sw
+
+    varies = [sw.parse_vary(v) for v in args.vary]
+    if not varies:
+        raise SystemProblems(["sweep: give at least one --vary component.variable=..."])
+    names = [n for n, _ in varies]
+    if len(set(names)) != len(names):
+        raise SystemProblems(["sweep: a variable is varied twice"])
+    sets = _assignments(args.set, "--set")
+    spec = sw.spec_for(args.system, args.parameter_set, sets, args.stop_time, args.step)
+    with load_system(args.system, args.parameter_set, sets) as system:  # names exist?
+        problems = []
+        for name in names:
+            comp, _, var = name.partition(".")
+            c = system.components.get(comp)
+            if c is None or var not in c.variables or \
+                    c.variables[var].causality not in ("parameter", "input"):
+                problems.append(f"--vary {name}: no parameter {var!r} in component {comp!r}")
+        if problems:
+            raise SystemProblems(problems)
+    client, cluster = sw.start_client(args.workers, args.scheduler)
+    try:
+        if args.find_max:
+            target = next((v for v in varies if v[0] == args.find_max), None)
+            if target is None:
+                raise SystemProblems([f"--find-max {args.find_max}: also give its range with "
+                                      f"--vary {args.find_max}=low:high:count"])
+            others = [v for v in varies if v[0] != args.find_max]
+            rows = sw.find_max(spec, target, others, client, args.until, args.tolerance,
+                               progress=not args.quiet)
+            limits = sw.ceilings(args.system, args.parameter_set, sets)
+            for row in rows:
+                row.update(limits)
+            if args.output:
+                args.output.parent.mkdir(parents=True, exist_ok=True)
+                with open(args.output, "w", newline="") as f:
+                    w = csv.DictWriter(f, fieldnames=list(rows[0]))
+                    w.writeheader()
+                    w.writerows(rows)
+            for row in rows:
+                print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                                for k, v in row.items() if v != ""))
+        else:
+            result = sw.Sweep(spec, varies, args.output)
+            rows = result.run(client, progress=not args.quiet)
+            failed = sum(bool(r["error"]) for r in rows)
+            print(f"{len(rows)} cases, {failed} failed" + (f"; wrote {args.output}"
+                                                           if args.output else ""))
+            if args.plot:
+                from orchestrator.figures import sweep_map
+
+                sweep_map(rows, names, args.plot)
+                print(f"wrote {args.plot}")
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return 0
+
+
 def cmd_diagram(args: argparse.Namespace) -> int:
     from orchestrator.diagram import write_diagram
 
@@ -128,6 +191,24 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--push-force", type=float, metavar="N",
                    help="push with this force instead of the scenario's (no bisection)")
     c.set_defaults(func=cmd_scenario)
+
+    w = sub.add_parser("sweep", help="run a system over a grid of parameters on Dask")
+    w.add_argument("system", type=Path)
+    w.add_argument("--vary", action="append", default=[], metavar="COMP.VAR=A:B:N|V1,V2")
+    w.add_argument("--workers", type=int, metavar="N", help="LocalCluster workers")
+    w.add_argument("--scheduler", metavar="tcp://HOST:8786", help="an existing scheduler")
+    w.add_argument("--output", type=Path, metavar="sweep.csv")
+    w.add_argument("--plot", type=Path, metavar="map.png")
+    w.add_argument("--parameter-set", action="append", default=[], metavar="FILE.ssv")
+    w.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
+    w.add_argument("--stop-time", type=float, default=10.0, metavar="S")
+    w.add_argument("--step", type=float, default=0.01, metavar="S")
+    w.add_argument("--find-max", metavar="COMP.VAR", help="bisect for the largest value...")
+    w.add_argument("--until", default="fallen", help="...for which this does not happen")
+    w.add_argument("--tolerance", type=float, default=0.05,
+                   help="relative width of the final bisection interval (default 0.05)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(func=cmd_sweep)
 
     d = sub.add_parser("diagram", help="draw the block diagram from the SSD's geometry")
     d.add_argument("system", type=Path)

@@ -99,3 +99,34 @@ def _finish_push(fig: object, axes: tuple, title: str, data: np.ndarray) -> None
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
+
+
+def sweep_map(rows: list[dict], names: list[str], path: Path) -> None:
+    """Fallen or not over the first two varied parameters (y, x), one panel per value of the
+    third (e.g. am.enabled)."""
+    plt = _plt()
+    y_name, x_name = names[0], names[1] if len(names) > 1 else names[0]
+    panel_name = names[2] if len(names) > 2 else None
+    panels = sorted({float(r[panel_name]) for r in rows}) if panel_name else [None]
+    xs = sorted({float(r[x_name]) for r in rows})
+    ys = sorted({float(r[y_name]) for r in rows})
+    fig, axes = plt.subplots(1, len(panels), squeeze=False, sharey=True,
+                             figsize=(4.5 * len(panels), 4))
+    for ax, p in zip(axes[0], panels, strict=True):
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            if p is not None and float(r[panel_name]) != p:
+                continue
+            fallen = str(r["fallen"]).lower()
+            if fallen in ("true", "false"):
+                grid[ys.index(float(r[y_name])), xs.index(float(r[x_name]))] = fallen == "true"
+        ax.imshow(grid, origin="lower", aspect="auto", cmap="RdYlGn_r", vmin=0, vmax=1,
+                  extent=(xs[0], xs[-1], ys[0], ys[-1]) if len(xs) > 1 and len(ys) > 1 else None)
+        ax.set_xlabel(x_name)
+        ax.set_title(f"{panel_name} = {p:g}" if p is not None else "")
+    axes[0, 0].set_ylabel(y_name)
+    fig.suptitle("red: fallen, green: kept its balance")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

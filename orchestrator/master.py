@@ -201,6 +201,7 @@ class Master:
                                       np.array([p[1] for p in pairs]))
         self.values = {t: np.zeros(len(ps), dtype=np.float64 if t == "Real" else np.int32)
                        for t, ps in wanted.items()}
+        self._slots: list[_Slot] = []
 
     # ------------------------------------------------------------------ set-up and tear-down
 
@@ -242,18 +243,33 @@ class Master:
             slot.handle = fmu.component
         return slots
 
-    def _initialize(self, slots: list[_Slot]) -> None:
+    def _initialize(self, slots: list[_Slot], overrides: dict[str, dict]) -> None:
+        for values in self.values.values():
+            values[:] = 0
         for slot in slots:
             comp = self.system.components[slot.name]
             fmu = slot.instance.fmu
             fmu.setupExperiment(startTime=self.start_time)
             slot.instance.time = self.start_time
             fmu.enterInitializationMode()
-            if comp.parameters:
-                slot.instance.set(comp.parameters)
+            parameters = {**comp.parameters, **overrides.get(slot.name, {})}
+            if parameters:
+                slot.instance.set(parameters)
             self._set_inputs(slot)
             fmu.exitInitializationMode()
             self._get_outputs(slot)
+
+    def open(self) -> None:
+        """Load and instantiate every FMU now, so that several run() calls reuse them
+        (each run after the first resets them with fmi2Reset). close() frees them."""
+        if not self._slots:
+            self._slots = self._start()
+
+    def close(self) -> None:
+        """Free the instances opened by open() and remove their extraction folders."""
+        slots, self._slots = self._slots, []
+        for slot in slots:
+            slot.instance.close()
 
     # ----------------------------------------------------------------------------- hot path
 
@@ -275,20 +291,28 @@ class Master:
 
     # ---------------------------------------------------------------------------- the loop
 
-    def run(self, output: str | Path | None = None) -> RunResult:
-        """Run from start to stop; write `output` (CSV) and its JSON sidecar as it goes."""
+    def run(self, output: str | Path | None = None,
+            overrides: dict[str, dict] | None = None) -> RunResult:
+        """Run from start to stop; write `output` (CSV) and its JSON sidecar as it goes.
+        overrides ({component: {variable: value}}, typed) replace parameters for this run.
+        Without open() the FMUs are loaded for this run and freed after it."""
         output = Path(output) if output else None
         rows: list[np.ndarray] = []
         reason, completed = "completed", False
         t0 = t_loop = wallclock.perf_counter()
         writer = _CsvWriter(output, ["time", *self.columns]) if output else None
-        slots: list[_Slot] = []
+        own = not self._slots
         stepped = 0
         t = self.start_time
         try:
-            slots = self._start()
+            if own:
+                self.open()
+            else:
+                for slot in self._slots:
+                    slot.instance.fmu.reset()
+            slots = self._slots
             try:
-                self._initialize(slots)
+                self._initialize(slots, overrides or {})
             except FMICallException as e:
                 logged = "; ".join(m for s in slots for m in s.instance.errors())
                 why = f"initialization failed: {e}" + (f": {logged}" if logged else "")
@@ -330,8 +354,8 @@ class Master:
             reason = f"interrupted at t = {t:.6g} s"
             raise
         finally:
-            for slot in slots:
-                slot.instance.close()
+            if own:
+                self.close()
             if writer:
                 writer.close()
             end = wallclock.perf_counter()
