@@ -13,32 +13,27 @@ from pathlib import Path
 from orchestrator.system import SystemProblems, load_system
 
 
-def _assignments(items: list[str], flag: str) -> dict[str, str]:
+def _pairs(items: list[str], flag: str, dotted: bool, expected: str) -> dict[str, str]:
+    """NAME=VALUE options as a dict; every malformed one is reported."""
     out: dict[str, str] = {}
     problems = []
     for item in items:
         key, sep, value = item.partition("=")
-        if not sep or "." not in key or not value:
-            problems.append(f"{flag} {item!r}: expected component.variable=value")
+        if not sep or not key.strip() or not value.strip() or (dotted and "." not in key):
+            problems.append(f"{flag} {item!r}: expected {expected}")
         else:
             out[key.strip()] = value.strip()
     if problems:
         raise SystemProblems(problems)
     return out
+
+
+def _assignments(items: list[str], flag: str) -> dict[str, str]:
+    return _pairs(items, flag, True, "component.variable=value")
 
 
 def _replacements(items: list[str]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    problems = []
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key or not value:
-            problems.append(f"--replace {item!r}: expected component=path/to.fmu")
-        else:
-            out[key.strip()] = value.strip()
-    if problems:
-        raise SystemProblems(problems)
-    return out
+    return _pairs(items, "--replace", False, "component=path/to.fmu")
 
 
 def cmd_run(args: argparse.Namespace) -> int:

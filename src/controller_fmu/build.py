@@ -32,7 +32,7 @@ HERE = Path(__file__).parent
 C_DIR = HERE / "c"
 SPEC_DIR = HERE / "blocks"
 BLOCKS = ("GaitPlanner", "Mpc", "PreviewControl", "AngularMomentum", "Push")
-SHARED_SOURCES = ("fmi2_glue.c", "linalg.c", "linalg.h", "block.h")
+SHARED_SOURCES = ("fmi2_glue.c", "linalg.c", "linalg.h", "block.h", "cart_table.h")
 C_FLAGS = "-std=c99 -O2 -Wall -Wextra -Werror -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion"
 STEP_SIZE = 0.01
 GUID_NAMESPACE = uuid.UUID("6f7c3a52-2b1e-4d49-9a8e-5b0c1f7e2d10")

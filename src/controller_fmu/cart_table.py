@@ -16,6 +16,17 @@ class CartTable:
     gravity: float = 9.81
     sample_time: float = 0.01
 
+    def __post_init__(self) -> None:
+        if not self.com_height > 0 or not self.gravity > 0 or not self.sample_time > 0:
+            raise ValueError("com_height, gravity and sample_time must be > 0")
+
+    @staticmethod
+    def check_horizon(horizon: int) -> int:
+        """horizon (samples) if it is in 1..100, the length of the preview window."""
+        if not 1 <= horizon <= 100:
+            raise ValueError("horizon must be in 1..100")
+        return horizon
+
     @property
     def A(self) -> np.ndarray:  # noqa: N802 - the textbook name
         """State matrix; note A[2, 2] = 1 (the paper prints 0)."""
@@ -40,6 +51,12 @@ class CartTable:
     def zmp(self, x: np.ndarray) -> float:
         """ZMP (m) of state x."""
         return float(self.C[0] @ x)
+
+    def outputs(self, x: np.ndarray, jerk: float) -> dict[str, float]:
+        """The CoM generators' common outputs: com_x (m), com_vx (m/s), com_ax (m/s²),
+        com_jerk (m/s³) and the model's zmp (m), for state x and the last jerk."""
+        return {"com_x": float(x[0]), "com_vx": float(x[1]), "com_ax": float(x[2]),
+                "com_jerk": jerk, "zmp": self.zmp(x)}
 
     def prediction_matrices(self, horizon: int) -> tuple[np.ndarray, np.ndarray]:
         """Wieber's (2006) ZMP prediction matrices over N = horizon samples, in closed form.

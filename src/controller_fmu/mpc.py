@@ -25,10 +25,7 @@ class Mpc:
     com_jerk: float = 0.0
 
     def __post_init__(self) -> None:
-        if not 1 <= self.horizon <= 100:
-            raise ValueError("horizon must be in 1..100")
-        if not self.com_height > 0 or not self.gravity > 0 or not self.sample_time > 0:
-            raise ValueError("com_height, gravity and sample_time must be > 0")
+        CartTable.check_horizon(self.horizon)
         if not self.jerk_weight >= 0:
             raise ValueError("jerk_weight must be >= 0")
         self.model = CartTable(self.com_height, self.gravity, self.sample_time)
@@ -64,12 +61,5 @@ class Mpc:
 
     def outputs(self) -> dict[str, float]:
         """com_x (m), com_vx (m/s), com_ax (m/s²), com_jerk (m/s³), zmp (m), loop_stable."""
-        x = self.state
-        return {
-            "com_x": float(x[0]),
-            "com_vx": float(x[1]),
-            "com_ax": float(x[2]),
-            "com_jerk": self.com_jerk,
-            "zmp": self.model.zmp(x),
-            "loop_stable": self.spectral_radius < 1.0,
-        }
+        return self.model.outputs(self.state, self.com_jerk) | {
+            "loop_stable": self.spectral_radius < 1.0}

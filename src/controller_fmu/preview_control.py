@@ -57,10 +57,7 @@ class PreviewControl:
     com_jerk: float = 0.0
 
     def __post_init__(self) -> None:
-        if not 1 <= self.horizon <= 100:
-            raise ValueError("horizon must be in 1..100")
-        if not self.com_height > 0 or not self.gravity > 0 or not self.sample_time > 0:
-            raise ValueError("com_height, gravity and sample_time must be > 0")
+        CartTable.check_horizon(self.horizon)
         if not self.q_error > 0 or not self.r_input > 0:
             raise ValueError("q_error and r_input must be > 0")
         self.model = CartTable(self.com_height, self.gravity, self.sample_time)
@@ -96,12 +93,4 @@ class PreviewControl:
 
     def outputs(self) -> dict[str, float]:
         """com_x (m), com_vx (m/s), com_ax (m/s²), com_jerk (m/s³), zmp (m), error_sum (m)."""
-        x = self.state
-        return {
-            "com_x": float(x[0]),
-            "com_vx": float(x[1]),
-            "com_ax": float(x[2]),
-            "com_jerk": self.com_jerk,
-            "zmp": self.model.zmp(x),
-            "error_sum": self.error_sum,
-        }
+        return self.model.outputs(self.state, self.com_jerk) | {"error_sum": self.error_sum}

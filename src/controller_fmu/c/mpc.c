@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "block.h"
+#include "cart_table.h"
 #include "linalg.h"
 
 typedef struct {
@@ -94,7 +95,7 @@ void model_outputs(ModelInstance *m) {
     m->r[R_com_vx] = d->x[1];
     m->r[R_com_ax] = d->x[2];
     m->r[R_com_jerk] = d->jerk;
-    m->r[R_zmp] = d->x[0] - d->h * d->x[2];
+    m->r[R_zmp] = cart_table_zmp(d->x, d->h);
     m->b[B_loop_stable] = d->rho < 1.0;
 }
 
@@ -102,7 +103,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     MpcData *d = (MpcData *)m->data;
     const double T = m->r[R_sample_time];
     const double *preview = &m->r[R_zmp_preview];
-    double u = 0.0, x0, x1, x2;
+    double u = 0.0;
     int j;
     (void)t;
     if (fabs(step - T) > 1e-9 * T)
@@ -114,12 +115,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     }
     for (j = 0; j < d->n; j++) u += d->kref[j] * preview[j];
     u -= d->kx[0] * d->x[0] + d->kx[1] * d->x[1] + d->kx[2] * d->x[2];
-    x0 = d->x[0] + T * d->x[1] + T * T / 2 * d->x[2] + d->B[0] * u;
-    x1 = d->x[1] + T * d->x[2] + d->B[1] * u;
-    x2 = d->x[2] + d->B[2] * u;
-    d->x[0] = x0;
-    d->x[1] = x1;
-    d->x[2] = x2;
+    cart_table_step(d->x, T, u);
     d->jerk = u;
     return fmi2OK;
 }

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "block.h"
+#include "cart_table.h"
 #include "linalg.h"
 
 typedef struct {
@@ -101,7 +102,7 @@ void model_outputs(ModelInstance *m) {
     m->r[R_com_vx] = d->x[1];
     m->r[R_com_ax] = d->x[2];
     m->r[R_com_jerk] = d->jerk;
-    m->r[R_zmp] = d->x[0] - d->h * d->x[2];
+    m->r[R_zmp] = cart_table_zmp(d->x, d->h);
     m->r[R_error_sum] = d->error_sum;
 }
 
@@ -109,7 +110,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     PreviewData *d = (PreviewData *)m->data;
     const double T = d->T;
     const double *preview = &m->r[R_zmp_preview];
-    double e, u, x0, x1, x2;
+    double e, u;
     int j;
     (void)t;
     if (fabs(step - T) > 1e-9 * T)
@@ -120,17 +121,12 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
         d->x[2] = m->r[R_com_ax_meas];
         e = m->r[R_zmp_meas] - m->r[R_zmp_ref];
     } else {
-        e = (d->x[0] - d->h * d->x[2]) - m->r[R_zmp_ref];
+        e = cart_table_zmp(d->x, d->h) - m->r[R_zmp_ref];
     }
     d->error_sum += e;
     u = -d->gi * d->error_sum - (d->gx[0] * d->x[0] + d->gx[1] * d->x[1] + d->gx[2] * d->x[2]);
     for (j = 0; j < d->n; j++) u -= d->gp[j] * preview[j];
-    x0 = d->x[0] + T * d->x[1] + T * T / 2 * d->x[2] + T * T * T / 6 * u;
-    x1 = d->x[1] + T * d->x[2] + T * T / 2 * u;
-    x2 = d->x[2] + T * u;
-    d->x[0] = x0;
-    d->x[1] = x1;
-    d->x[2] = x2;
+    cart_table_step(d->x, T, u);
     d->jerk = u;
     return fmi2OK;
 }

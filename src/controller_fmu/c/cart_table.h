@@ -1,0 +1,18 @@
+/* The cart-table model shared by Mpc and PreviewControl: state (x, ẋ, ẍ), jerk input u,
+ * x_{k+1} = A x_k + B u_k (zero-order hold over T), ZMP p = x − h·ẍ with h = z_c / g. */
+#ifndef CART_TABLE_H
+#define CART_TABLE_H
+
+/* Advance the state x[3] by one sample T under jerk u. */
+static inline void cart_table_step(double x[3], double T, double u) {
+    const double x0 = x[0] + T * x[1] + T * T / 2 * x[2] + T * T * T / 6 * u;
+    const double x1 = x[1] + T * x[2] + T * T / 2 * u;
+    x[2] = x[2] + T * u;
+    x[1] = x1;
+    x[0] = x0;
+}
+
+/* The ZMP of state x for h = z_c / g. */
+static inline double cart_table_zmp(const double x[3], double h) { return x[0] - h * x[2]; }
+
+#endif
