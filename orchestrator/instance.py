@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import itertools
 import shutil
+import tempfile
 from collections.abc import Iterable, Mapping
 from ctypes import byref
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free, printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -25,6 +26,8 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy.logging import addLoggerProxy
+
+from orchestrator.safety import check_fmu, safe_extract
 
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
@@ -102,9 +105,10 @@ class FmuInstance:
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
+        check_fmu(self.path)  # refuse a hostile archive or modelDescription.xml first
         self.md = read_model_description(str(self.path))
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.unzipdir = extract(str(self.path))
+        self.unzipdir = safe_extract(self.path, tempfile.mkdtemp())
         self._callbacks, self._key = logging_callbacks(self.log)
         self.fmu = FMU2Slave(
             guid=self.md.guid,

@@ -154,15 +154,26 @@ def _convert(variable: object, text: str | Value, where: str) -> Value:
 
 def _open_ssd(path: Path) -> tuple[object, Path, Path | None]:
     """(fmpy SystemStructureDescription, folder the sources are relative to, extraction dir)."""
+    from orchestrator.safety import check_xml, safe_extract  # here: safety imports this module
+
     if path.suffix.lower() == ".ssp":
         workdir = Path(tempfile.mkdtemp(prefix="ssp-"))
-        with zipfile.ZipFile(path) as zf:
-            zf.extractall(workdir)
-        return read_ssd(str(path)), workdir, workdir
+        try:
+            safe_extract(path, workdir)
+            with zipfile.ZipFile(path) as zf:  # every SSP file FMPy may parse from the archive
+                for name in zf.namelist():
+                    if Path(name).suffix.lower() in (".ssd", ".ssv", ".ssm", ".ssb"):
+                        check_xml(zf.read(name), f"{path}: {name}")
+            return read_ssd(str(path)), workdir, workdir
+        except BaseException:
+            shutil.rmtree(workdir, ignore_errors=True)
+            raise
     # A loose .ssd: hand FMPy an in-memory archive holding it as SystemStructure.ssd.
+    data = path.read_bytes()
+    check_xml(data, str(path))
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w") as zf:
-        zf.writestr("SystemStructure.ssd", path.read_bytes())
+        zf.writestr("SystemStructure.ssd", data)
     buffer.seek(0)
     return read_ssd(buffer), path.parent, None
 
@@ -172,11 +183,15 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
                 replace: dict[str, str | Path] | None = None) -> System:
     """Read, parameterize and check a system. Raises SystemProblems listing every problem."""
     path = Path(path)
+    from orchestrator.safety import HostileInput, check_fmu, check_xml  # (import cycle)
+
     problems: list[str] = []
     if not path.is_file():
         raise SystemProblems([f"{path}: no such file"])
     try:
         ssd, base, workdir = _open_ssd(path)
+    except SystemProblems:  # refused as hostile: its lines already name file and entry
+        raise
     except Exception as e:  # XML syntax, schema, zip: FMPy and lxml say what
         raise SystemProblems([f"{path}: {str(e).strip()}"]) from e
 
@@ -196,7 +211,11 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
             continue
         fmu = Path(replace.pop(name)) if name in replace else base / element.source
         try:
+            check_fmu(fmu)  # an FMU is a zip: refuse a hostile one before FMPy reads it
             md = read_model_description(str(fmu), validate=False)
+        except HostileInput as e:
+            problems += [f"{path}: component {name}: {p}" for p in e.problems]
+            continue
         except Exception as e:
             why = "file not found" if not fmu.exists() else f"not a readable FMU ({e})"
             problems.append(f"{path}: component {name}: {fmu}: {why}")
@@ -217,7 +236,12 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
     assignments: list[tuple[str, str, str | Value]] = []
     for pset_file in parameter_sets:
         try:
+            if Path(pset_file).is_file():  # a missing one is FMPy's to report, as before
+                check_xml(Path(pset_file).read_bytes(), str(pset_file))
             pset = read_ssv(str(pset_file))
+        except HostileInput as e:
+            problems += e.problems
+            continue
         except Exception as e:
             problems.append(f"{pset_file}: {str(e).strip()}")
             continue
