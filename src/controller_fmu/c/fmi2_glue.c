@@ -613,6 +613,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return settle(m, block_error(m, NULL,
                                      "fmi2DoStep: communication point %.17g, but the FMU is at %.17g",
                                      currentCommunicationPoint, m->time));
+    if (!isfinite(currentCommunicationPoint + communicationStepSize))
+        return settle(m, block_error(m, NULL, "fmi2DoStep: step size %g from %.17g overflows time",
+                                     communicationStepSize, currentCommunicationPoint));
     status = model_step(m, currentCommunicationPoint, communicationStepSize);
     if (status > fmi2Warning) return settle(m, status);
     m->time = currentCommunicationPoint + communicationStepSize;

@@ -1,0 +1,134 @@
+"""Every controller FMU under abuse: the C harness tests/c/fmi_abuse.c calls each FMI 2.0
+function with bad arguments, out of order and with random finite and non-finite values, and
+checks that the FMU answers with an error status and a log message. Run under valgrind it
+also checks that the FMU never reads or writes out of bounds, uses freed memory or leaks."""
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import fmpy
+import pytest
+from fmpy import extract, read_model_description
+
+from controller_fmu.build import BLOCKS
+from tests.conftest import ROOT, fmu_file
+
+HARNESS_SOURCE = ROOT / "tests" / "c" / "fmi_abuse.c"
+FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+CAUSALITY_LETTER = {"parameter": "p", "calculatedParameter": "c", "input": "i", "output": "o"}
+TYPE_GROUP = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}
+VALGRIND = ["valgrind", "--error-exitcode=99", "--leak-check=full",
+            "--errors-for-leak-kinds=definite", "-q"]
+# random operations per FMU under valgrind; Mpc re-derives its gains often, O(N^3) each time
+VALGRIND_OPS = {"Mpc": 3000}
+VALGRIND_DEFAULT_OPS = 10000
+NATIVE_OPS = 5000
+NATIVE_SEEDS = (1, 2, 3, 4, 5)
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The harness, compiled strictly as C99."""
+    if shutil.which("cc") is None:
+        pytest.fail("no C compiler `cc` on PATH: the FMU abuse harness cannot be built")
+    exe = tmp_path_factory.mktemp("harness") / "fmi_abuse"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-g", f"-I{FMI_HEADERS}",
+                    str(HARNESS_SOURCE), "-o", str(exe), "-ldl", "-lm"],
+                   check=True, capture_output=True, text=True)
+    return exe
+
+
+def fmu_arguments(name: str, unzipdir: Path) -> tuple[Path, list[str]]:
+    """(binary, harness arguments after SEED OPS) of the FMU extracted into unzipdir."""
+    extract(str(fmu_file(name)), str(unzipdir))
+    md = read_model_description(str(unzipdir))
+    groups: list[dict[int, str]] = [{}, {}, {}]
+    for v in md.modelVariables:
+        groups[TYPE_GROUP[v.type]][v.valueReference] = CAUSALITY_LETTER[v.causality]
+    causalities = []
+    for group in groups:
+        # the harness addresses each type by value references 0 .. n-1
+        assert sorted(group) == list(range(len(group))), f"{name}: value references have gaps"
+        causalities.append("".join(group[vr] for vr in range(len(group))) or "-")
+    model_identifier = md.coSimulation.modelIdentifier
+    binary = (unzipdir / "binaries" / fmpy.platform /
+              f"{model_identifier}{fmpy.sharedLibraryExtension}")
+    assert binary.is_file(), binary
+    return binary, [md.guid, *causalities]
+
+
+def run_harness(command: list[str]) -> tuple[subprocess.CompletedProcess, dict[str, str]]:
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    lines = [line for line in result.stdout.splitlines() if line.startswith("fmi_abuse:")]
+    summary = dict(re.findall(r"(\w+)=(\S+)", lines[-1])) if lines else {}
+    return result, summary
+
+
+def assert_clean(result: subprocess.CompletedProcess, summary: dict[str, str]) -> None:
+    report = f"exit {result.returncode}\n{result.stdout}\n{result.stderr[-6000:]}"
+    assert summary, f"no summary line\n{report}"
+    assert result.returncode == 0, report
+    assert summary["violations"] == "0", report
+    # the run got past the refusals: it initialized, stepped and restored FMU states
+    assert int(summary["must_fail"]) > 1000, report
+    assert int(summary["inits"]) > 10, report
+    assert int(summary["steps"]) > 10, report
+    assert int(summary["restores"]) > 0, report
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_abuse_under_valgrind_finds_no_error(name: str, harness: Path, tmp_path: Path) -> None:
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed")
+    binary, args = fmu_arguments(name, tmp_path / "fmu")
+    seed = str(1000 + BLOCKS.index(name))
+    result, summary = run_harness([*VALGRIND, str(harness), str(binary), args[0], seed,
+                                   str(VALGRIND_OPS.get(name, VALGRIND_DEFAULT_OPS)),
+                                   *args[1:]])
+    valgrind_lines = [line for line in result.stderr.splitlines() if re.match(r"==\d+==", line)]
+    assert valgrind_lines == [], "\n".join(valgrind_lines[:80])
+    assert_clean(result, summary)
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_abuse_with_several_seeds(name: str, harness: Path, tmp_path: Path) -> None:
+    binary, args = fmu_arguments(name, tmp_path / "fmu")
+    for seed in NATIVE_SEEDS:
+        result, summary = run_harness([str(harness), str(binary), args[0], str(seed),
+                                       str(NATIVE_OPS), *args[1:]])
+        assert_clean(result, summary)
+
+
+# The harness must catch a broken FMU: each mutant is Push rebuilt from its own sources with
+# one check of the glue removed. (If the glue is rewritten, update the pattern.)
+MUTANTS = {
+    "value reference range": ("if (vr[k] >= n_vars)", "if (vr[k] > n_vars)", False),
+    "state pointer not cleared on free": ("        *FMUstate = NULL;\n", "", True),
+    "time overflow accepted": ("    if (!isfinite(currentCommunicationPoint + "
+                               "communicationStepSize))\n", "    if (0)\n", False),
+}
+
+
+@pytest.mark.parametrize("mutant", MUTANTS)
+def test_harness_catches_a_broken_glue(mutant: str, harness: Path, tmp_path: Path) -> None:
+    old, new, needs_valgrind = MUTANTS[mutant]
+    if needs_valgrind and shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed")
+    _, args = fmu_arguments("Push", tmp_path / "fmu")
+    sources = tmp_path / "fmu" / "sources"
+    glue = sources / "fmi2_glue.c"
+    text = glue.read_text()
+    assert text.count(old) == 1, f"mutation pattern for '{mutant}' not found once in the glue"
+    glue.write_text(text.replace(old, new))
+    binary = tmp_path / "mutant.so"
+    subprocess.run(["cc", "-std=c99", "-shared", "-fPIC", "-g", f"-I{FMI_HEADERS}",
+                    f"-I{sources}", *map(str, sorted(sources.glob("*.c"))), "-o", str(binary),
+                    "-lm"], check=True, capture_output=True, text=True)
+    prefix = VALGRIND if needs_valgrind else []
+    result, summary = run_harness([*prefix, str(harness), str(binary), args[0], "7", "500",
+                                   *args[1:]])
+    assert result.returncode in (1, 99), f"exit {result.returncode}\n{result.stdout}"
+    if not needs_valgrind:
+        assert int(summary["violations"]) > 0, result.stdout
