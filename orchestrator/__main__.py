@@ -232,6 +232,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("interrupted: the results written so far are kept", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -13,6 +13,8 @@ from __future__ import annotations
 import ctypes
 import json
 import math
+import signal
+import threading
 import time as wallclock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -304,6 +306,13 @@ class Master:
         own = not self._slots
         stepped = 0
         t = self.start_time
+        # Ctrl-C sets a flag that the loop checks between steps, so that the interrupt never
+        # lands inside an FMU's own Python code (a PythonFMU runs in this interpreter and
+        # would turn it into a failed step).
+        interrupted: list[int] = []
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append(1))
         try:
             if own:
                 self.open()
@@ -343,6 +352,8 @@ class Master:
                 rows.append(self._row(t))
                 if writer:
                     writer.add(rows[-1])
+                if interrupted:
+                    raise KeyboardInterrupt
                 if self.stop_on is not None and self.values[self.stop_on[0]][self.stop_on[1]]:
                     reason = f"stopped: {self.stop_on_name} at t = {t:.6g} s"
                     break
@@ -354,6 +365,8 @@ class Master:
             reason = f"interrupted at t = {t:.6g} s"
             raise
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
             if own:
                 self.close()
             if writer:

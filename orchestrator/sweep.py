@@ -21,11 +21,12 @@ import shutil
 import tempfile
 import time
 import traceback
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from distributed.diagnostics.plugin import WorkerPlugin
 
 from orchestrator.master import Master
 from orchestrator.pack import pack
@@ -141,12 +142,33 @@ class CaseRunner:
 
 
 _RUNNERS: dict[str, CaseRunner] = {}  # per worker process: loaded once, reused
+_SPECS: dict[str, SweepSpec] = {}  # per worker process: installed by _SpecPlugin
 
 
-def run_case(spec: SweepSpec, case: dict[str, float]) -> dict:
-    """The Dask task: one case on this worker's loaded system; failures become a row."""
+class _SpecPlugin(WorkerPlugin):
+    """Installs a SweepSpec on every worker, also on workers that join or restart later."""
+
+    def __init__(self, spec: SweepSpec) -> None:
+        self.spec = spec
+
+    def setup(self, worker: object) -> None:
+        _SPECS[self.spec.digest] = self.spec
+
+
+def _install(client: object, spec: SweepSpec) -> str:
+    """Give every worker the spec through a worker plugin rather than scattered data, so that
+    a dying worker takes no other case's input with it. Returns the key the tasks use."""
+    client.register_plugin(_SpecPlugin(spec), name=f"sweep-spec-{spec.digest}")
+    return spec.digest
+
+
+def run_case(spec: SweepSpec | str, case: dict[str, float]) -> dict:
+    """The Dask task: one case on this worker's loaded system (spec, or the key of one
+    installed on the worker); failures become a row."""
     t0 = time.perf_counter()
     try:
+        if isinstance(spec, str):
+            spec = _SPECS[spec]
         runner = _RUNNERS.get(spec.digest)
         if runner is None:
             runner = _RUNNERS[spec.digest] = CaseRunner(spec)
@@ -188,6 +210,7 @@ class Sweep:
     varies: list[tuple[str, list[float]]]
     output: Path | None = None
     rows: list[dict] = field(default_factory=list)
+    task: Callable[[SweepSpec, dict], dict] = run_case  # what a worker runs for a case
 
     @property
     def names(self) -> list[str]:
@@ -226,8 +249,8 @@ class Sweep:
             if new:
                 writer.writeheader()
         bar = _progress(len(todo), progress)
-        spec = client.scatter(self.spec, broadcast=True, hash=False)
-        futures = [client.submit(run_case, spec, case, pure=False) for case in todo]
+        spec = _install(client, self.spec)
+        futures = [client.submit(self.task, spec, case, pure=False) for case in todo]
         failures = 0
         try:
             for future, case in _completed(as_completed(futures, with_results=False), todo,
@@ -283,7 +306,7 @@ def find_max(spec: SweepSpec, target: tuple[str, list[float]],
     groups = [dict(zip([n for n, _ in others], combo, strict=True))
               for combo in itertools.product(*[v for _, v in others])]
     state = [{"lo": lo0, "hi": hi0, "runs": 0, "error": ""} for _ in groups]
-    spec_f = client.scatter(spec, broadcast=True, hash=False)
+    spec_f = _install(client, spec)
     bar = _progress(len(groups), progress)
 
     def evaluate(points: list[tuple[int, float]]) -> list[dict]:

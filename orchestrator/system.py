@@ -193,7 +193,10 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
     except SystemProblems:  # refused as hostile: its lines already name file and entry
         raise
     except Exception as e:  # XML syntax, schema, zip: FMPy and lxml say what
-        raise SystemProblems([f"{path}: {str(e).strip()}"]) from e
+        lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
+        if len(lines) > 1 and lines[0].startswith("Failed to validate"):
+            lines = [f"fails the SSP 1.0 schema: {ln}" for ln in lines[1:]]  # one per error
+        raise SystemProblems([f"{path}: {ln}" for ln in lines or [type(e).__name__]]) from e
 
     system = System(source=path, name=ssd.name or path.stem, components={}, connections=[],
                     warnings=[], workdir=workdir)
@@ -201,6 +204,7 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
         system.close()
         raise SystemProblems([f"{path}: no System element"])
     replace = dict(replace or {})
+    unloaded: set[str] = set()  # components already reported: their wires are not, again
     for element in ssd.system.elements:
         if not isinstance(element, SsdComponent):
             problems.append(f"{path}: element {element.name}: only FMU components are supported")
@@ -215,13 +219,16 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
             md = read_model_description(str(fmu), validate=False)
         except HostileInput as e:
             problems += [f"{path}: component {name}: {p}" for p in e.problems]
+            unloaded.add(name)
             continue
         except Exception as e:
             why = "file not found" if not fmu.exists() else f"not a readable FMU ({e})"
             problems.append(f"{path}: component {name}: {fmu}: {why}")
+            unloaded.add(name)
             continue
         if md.coSimulation is None:
             problems.append(f"{path}: component {name}: {fmu}: no co-simulation interface")
+            unloaded.add(name)
             continue
         comp = Component(name, fmu, md, [c.name for c in element.connectors])
         for binding in element.parameterBindings:
@@ -279,7 +286,7 @@ def load_system(path: str | Path, parameter_sets: list[str | Path] = (),
                 except ValueError as e:
                     problems.append(str(e))
 
-    problems += _check_connections(system, ssd)
+    problems += _check_connections(system, ssd, unloaded)
     if problems:
         system.close()
         raise SystemProblems(problems)
@@ -321,7 +328,7 @@ def _port(system: System, element: str, connector: str, where: str,
                 variable.valueReference)
 
 
-def _check_connections(system: System, ssd: object) -> list[str]:
+def _check_connections(system: System, ssd: object, unloaded: set[str]) -> list[str]:
     problems: list[str] = []
     if ssd.system is None:
         return problems
@@ -333,6 +340,8 @@ def _check_connections(system: System, ssd: object) -> list[str]:
             problems.append(f"{where}: connections to the system's own connectors are not "
                             "supported")
             continue
+        if {c.startElement, c.endElement} & unloaded:
+            continue  # the component's own problem is reported already
         start = _port(system, c.startElement, c.startConnector, where, problems)
         end = _port(system, c.endElement, c.endConnector, where, problems)
         if start is None or end is None:

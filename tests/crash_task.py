@@ -1,0 +1,13 @@
+"""A sweep task that kills its worker process on one case, for tests/test_bad_input.py."""
+
+import os
+
+from orchestrator.sweep import SweepSpec, run_case
+
+
+def crash_on_two(spec: SweepSpec | str, case: dict) -> dict:
+    """Run the case, except push.force = 2: then the worker process dies at once, as with a
+    segmentation fault in an FMU."""
+    if case.get("push.force") == 2.0:
+        os._exit(139)
+    return run_case(spec, case)
