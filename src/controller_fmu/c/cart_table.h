@@ -15,4 +15,16 @@ static inline void cart_table_step(double x[3], double T, double u) {
 /* The ZMP of state x for h = z_c / g. */
 static inline double cart_table_zmp(const double x[3], double h) { return x[0] - h * x[2]; }
 
+/* The outputs every CoM generator has (the interface contract: com_x, com_vx, com_ax,
+ * com_jerk, zmp), from state x, the last jerk and h; the including block's model_vars.h
+ * defines their value references. */
+#define CART_TABLE_OUTPUTS(m, x, jerk, h)          \
+    do {                                           \
+        (m)->r[R_com_x] = (x)[0];                  \
+        (m)->r[R_com_vx] = (x)[1];                 \
+        (m)->r[R_com_ax] = (x)[2];                 \
+        (m)->r[R_com_jerk] = (jerk);               \
+        (m)->r[R_zmp] = cart_table_zmp((x), (h));  \
+    } while (0)
+
 #endif

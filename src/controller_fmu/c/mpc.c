@@ -91,11 +91,7 @@ fmi2Status model_init(ModelInstance *m) {
 
 void model_outputs(ModelInstance *m) {
     const MpcData *d = (const MpcData *)m->data;
-    m->r[R_com_x] = d->x[0];
-    m->r[R_com_vx] = d->x[1];
-    m->r[R_com_ax] = d->x[2];
-    m->r[R_com_jerk] = d->jerk;
-    m->r[R_zmp] = cart_table_zmp(d->x, d->h);
+    CART_TABLE_OUTPUTS(m, d->x, d->jerk, d->h);
     m->b[B_loop_stable] = d->rho < 1.0;
 }
 

@@ -98,11 +98,7 @@ fmi2Status model_init(ModelInstance *m) {
 
 void model_outputs(ModelInstance *m) {
     const PreviewData *d = (const PreviewData *)m->data;
-    m->r[R_com_x] = d->x[0];
-    m->r[R_com_vx] = d->x[1];
-    m->r[R_com_ax] = d->x[2];
-    m->r[R_com_jerk] = d->jerk;
-    m->r[R_zmp] = cart_table_zmp(d->x, d->h);
+    CART_TABLE_OUTPUTS(m, d->x, d->jerk, d->h);
     m->r[R_error_sum] = d->error_sum;
 }
 
