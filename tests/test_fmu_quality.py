@@ -130,3 +130,18 @@ def test_fmu_archives_hold_sources_and_model_description() -> None:
         assert f"binaries/linux64/{name}.so" in files
         assert {"sources/fmi2_glue.c", "sources/block.h", "sources/model_vars.c",
                 "sources/model_vars.h"} <= files
+
+
+@pytest.mark.parametrize("name", BLOCKS)
+def test_a_step_past_the_stop_time_is_refused(name: str) -> None:
+    """FMI 2.0: with a stop time given to fmi2SetupExperiment, computing past it is an
+    error."""
+    with FmuInstance(fmu_file(name)) as fmu:
+        fmu.fmu.setupExperiment(startTime=0.0, stopTime=0.05)
+        fmu.fmu.enterInitializationMode()
+        fmu.fmu.exitInitializationMode()
+        for _ in range(5):
+            fmu.do_step(0.01)  # up to t = 0.05, accumulated rounding included
+        with pytest.raises(FMICallException):
+            fmu.do_step(0.01)
+        assert any("past the stop time" in e for e in fmu.errors())

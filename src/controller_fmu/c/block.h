@@ -53,6 +53,8 @@ typedef struct ModelInstance {
     fmi2Boolean logging_on;
     FmiState state;
     fmi2Real time;
+    fmi2Boolean stop_defined;       /* fmi2SetupExperiment gave a stop time */
+    fmi2Real stop_time;
     int derived_valid;              /* model_init has run on the current parameters */
     int outputs_valid;              /* outputs are up to date with state and inputs */
     fmi2Real r[ALLOC_SIZE(N_REALS)];

@@ -207,6 +207,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
         return settle(m, block_error(m, NULL, "fmi2SetupExperiment: stopTime %g < startTime %g",
                                      stopTime, startTime));
     m->time = startTime;
+    m->stop_defined = stopTimeDefined ? fmi2True : fmi2False;
+    m->stop_time = stopTime;
     return fmi2OK;
 }
 
@@ -245,6 +247,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     if (m == NULL) return fmi2Error;
     set_start_values(m);
     m->time = 0.0;
+    m->stop_defined = fmi2False;
     m->state = STATE_INSTANTIATED;
     return fmi2OK;
 }
@@ -616,6 +619,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     if (!isfinite(currentCommunicationPoint + communicationStepSize))
         return settle(m, block_error(m, NULL, "fmi2DoStep: step size %g from %.17g overflows time",
                                      communicationStepSize, currentCommunicationPoint));
+    if (m->stop_defined && currentCommunicationPoint + communicationStepSize >
+                               m->stop_time + TIME_TOLERANCE * (1.0 + fabs(m->stop_time)))
+        return settle(m, block_error(m, NULL,
+                                     "fmi2DoStep: a step to %.17g goes past the stop time %.17g "
+                                     "given to fmi2SetupExperiment",
+                                     currentCommunicationPoint + communicationStepSize,
+                                     m->stop_time));
     status = model_step(m, currentCommunicationPoint, communicationStepSize);
     if (status > fmi2Warning) return settle(m, status);
     m->time = currentCommunicationPoint + communicationStepSize;
