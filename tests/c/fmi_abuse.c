@@ -736,11 +736,21 @@ static fmi2Status null_component_calls(void) {
     return status;
 }
 
+/* fmi2Instantiate with these arguments must return NULL and log why. */
+static void refused_with_log(LogEnv *env, fmi2CallbackFunctions *cb, fmi2Type type,
+                             fmi2String id, const char *what) {
+    unsigned long before = env->messages;
+    fmi2Component c = api.Instantiate("bad", type, id, "", cb, fmi2False, fmi2False);
+    calls++;
+    EXPECT(c == NULL, "fmi2Instantiate %s returned an instance", what);
+    EXPECT(env->messages > before, "fmi2Instantiate %s logged nothing", what);
+    if (c != NULL) api.FreeInstance(c);
+}
+
 static void bad_instantiations(void) {
     LogEnv env;
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     fmi2Component c;
-    unsigned long before;
     memset(&env, 0, sizeof env);
     snprintf(env.name, sizeof env.name, "bad");
     cb.componentEnvironment = &env;
@@ -750,27 +760,10 @@ static void bad_instantiations(void) {
     EXPECT(c == NULL, "fmi2Instantiate without callbacks returned an instance");
     if (c != NULL) api.FreeInstance(c);
 
-    before = env.messages;
-    c = api.Instantiate("bad", fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}", "",
-                        &cb, fmi2False, fmi2False);
-    calls++;
-    EXPECT(c == NULL, "fmi2Instantiate with a wrong GUID returned an instance");
-    EXPECT(env.messages > before, "fmi2Instantiate with a wrong GUID logged nothing");
-    if (c != NULL) api.FreeInstance(c);
-
-    before = env.messages;
-    c = api.Instantiate("bad", fmi2CoSimulation, NULL, "", &cb, fmi2False, fmi2False);
-    calls++;
-    EXPECT(c == NULL, "fmi2Instantiate with a NULL GUID returned an instance");
-    EXPECT(env.messages > before, "fmi2Instantiate with a NULL GUID logged nothing");
-    if (c != NULL) api.FreeInstance(c);
-
-    before = env.messages;
-    c = api.Instantiate("bad", fmi2ModelExchange, guid, "", &cb, fmi2False, fmi2False);
-    calls++;
-    EXPECT(c == NULL, "fmi2Instantiate for model exchange returned an instance");
-    EXPECT(env.messages > before, "fmi2Instantiate for model exchange logged nothing");
-    if (c != NULL) api.FreeInstance(c);
+    refused_with_log(&env, &cb, fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}",
+                     "with a wrong GUID");
+    refused_with_log(&env, &cb, fmi2CoSimulation, NULL, "with a NULL GUID");
+    refused_with_log(&env, &cb, fmi2ModelExchange, guid, "for model exchange");
 
     c = api.Instantiate("bad", (fmi2Type)7, guid, "", &cb, fmi2False, fmi2False);
     calls++;

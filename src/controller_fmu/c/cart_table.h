@@ -3,6 +3,10 @@
 #ifndef CART_TABLE_H
 #define CART_TABLE_H
 
+#include <math.h>
+
+#include "block.h"
+
 /* Advance the state x[3] by one sample T under jerk u. */
 static inline void cart_table_step(double x[3], double T, double u) {
     const double x0 = x[0] + T * x[1] + T * T / 2 * x[2] + T * T * T / 6 * u;
@@ -25,6 +29,22 @@ static inline double cart_table_zmp(const double x[3], double h) { return x[0] -
         (m)->r[R_com_ax] = (x)[2];                 \
         (m)->r[R_com_jerk] = (jerk);               \
         (m)->r[R_zmp] = cart_table_zmp((x), (h));  \
+    } while (0)
+
+/* A CoM generator steps exactly one sample: refuse any other communication step. */
+static inline fmi2Status cart_table_check_step(ModelInstance *m, double step, double T) {
+    if (fabs(step - T) > 1e-9 * T)
+        return block_error(m, "sample_time", "communication step %g s differs from %g s", step,
+                           T);
+    return fmi2OK;
+}
+
+/* With use_feedback, replace the model state x by the measured CoM state inputs. */
+#define CART_TABLE_TAKE_MEASURED(m, x)          \
+    do {                                        \
+        (x)[0] = (m)->r[R_com_x_meas];          \
+        (x)[1] = (m)->r[R_com_vx_meas];         \
+        (x)[2] = (m)->r[R_com_ax_meas];         \
     } while (0)
 
 #endif

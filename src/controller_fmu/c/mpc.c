@@ -102,13 +102,8 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     double u = 0.0;
     int j;
     (void)t;
-    if (fabs(step - T) > 1e-9 * T)
-        return block_error(m, "sample_time", "communication step %g s differs from %g s", step, T);
-    if (m->b[B_use_feedback]) {
-        d->x[0] = m->r[R_com_x_meas];
-        d->x[1] = m->r[R_com_vx_meas];
-        d->x[2] = m->r[R_com_ax_meas];
-    }
+    if (cart_table_check_step(m, step, T) != fmi2OK) return fmi2Error;
+    if (m->b[B_use_feedback]) CART_TABLE_TAKE_MEASURED(m, d->x);
     for (j = 0; j < d->n; j++) u += d->kref[j] * preview[j];
     u -= d->kx[0] * d->x[0] + d->kx[1] * d->x[1] + d->kx[2] * d->x[2];
     cart_table_step(d->x, T, u);

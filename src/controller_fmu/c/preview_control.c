@@ -109,12 +109,9 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     double e, u;
     int j;
     (void)t;
-    if (fabs(step - T) > 1e-9 * T)
-        return block_error(m, "sample_time", "communication step %g s differs from %g s", step, T);
+    if (cart_table_check_step(m, step, T) != fmi2OK) return fmi2Error;
     if (m->b[B_use_feedback]) {
-        d->x[0] = m->r[R_com_x_meas];
-        d->x[1] = m->r[R_com_vx_meas];
-        d->x[2] = m->r[R_com_ax_meas];
+        CART_TABLE_TAKE_MEASURED(m, d->x);
         e = m->r[R_zmp_meas] - m->r[R_zmp_ref];
     } else {
         e = cart_table_zmp(d->x, d->h) - m->r[R_zmp_ref];
