@@ -24,7 +24,7 @@ import numpy as np
 
 from orchestrator.master import Master
 from orchestrator.metrics import push_metrics, walk_metrics
-from orchestrator.system import SystemProblems, load_system
+from orchestrator.system import SystemProblems, load_system, parse_value
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "ssp" / "scenarios"
 
@@ -100,13 +100,26 @@ def _push_window(sc: Scenario, sets: Mapping[str, object],
 def capacity(sc: Scenario, loop_on: bool, replace: Mapping[str, str] | None = None,
              stop_time: float | None = None) -> float:
     """Largest push force (N) survived, by bisection on push.force to sc.tolerance, with the
-    loop switch set to loop_on. Each run stops at the fall."""
+    loop switch set to loop_on. The system is loaded once and its FMUs reused for every run
+    (fmi2Reset in between); each run stops at the fall."""
     lo, hi = sc.force_range
     stop = stop_time or sc.stop_time
+    sets = {**sc.sets, sc.loop: loop_on}
+    with load_system(sc.system, sc.parameter_sets, sets, dict(replace or {})) as system:
+        master = Master(system, 0.0, stop, record=[sc.fall], stop_on=sc.fall)
+        push = system.components["push"]
+        force_var = push.variables["force"]
+        master.open()
+        try:
+            return _bisect(sc, master, lambda f: {"push": {"force": parse_value(
+                force_var, f, "push.force")}}, lo, hi)
+        finally:
+            master.close()
 
+
+def _bisect(sc: Scenario, master: Master, overrides: object, lo: float, hi: float) -> float:
     def falls(force: float) -> bool:
-        r = _run(sc, {sc.loop: loop_on, "push.force": force}, replace, stop,
-                 stop_on=sc.fall, record=[sc.fall])
+        r = master.run(overrides=overrides(force))
         if not (r.completed or r.stop_reason.startswith("stopped")):
             raise SystemProblems([f"{sc.path}: capacity run at {force} N failed: "
                                   f"{r.stop_reason}"])
