@@ -8,6 +8,7 @@ from controller_fmu.angular_momentum import AngularMomentum
 from controller_fmu.cart_table import CartTable
 from controller_fmu.gait_planner import GaitPlanner
 from controller_fmu.mpc import Mpc
+from controller_fmu.mpc_constrained import MpcConstrained
 from controller_fmu.preview_control import PreviewControl
 from controller_fmu.push import Push
 
@@ -19,6 +20,7 @@ __all__ = [
     "CartTable",
     "GaitPlanner",
     "Mpc",
+    "MpcConstrained",
     "PREVIEW_LENGTH",
     "PreviewControl",
     "Push",

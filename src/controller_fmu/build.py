@@ -5,6 +5,11 @@
 Each FMU carries its C sources in sources/ (so any FMI tool can rebuild it) and a binary
 for this platform, compiled by fmpy.build.build_platform_binary (CMake and the system C
 compiler) with -std=c99 -Wall -Wextra -Werror.
+
+MpcConstrained links the QP solver DAQP, compiled from its released sources: the build takes
+the daqp sdist from the package index (pip download, checked against a pinned SHA-256, kept
+in a cache folder) and puts its C sources and licence into the FMU. Set NAO_COSIM_DAQP_SDIST
+to the path of daqp-<version>.tar.gz to build without the package index.
 """
 
 from __future__ import annotations
@@ -14,7 +19,10 @@ import contextlib
 import math
 import os
 import shutil
+import hashlib
+import subprocess
 import sys
+import tarfile
 import tempfile
 import tomllib
 import uuid
@@ -31,10 +39,12 @@ from fmpy.validation import validate_fmu
 HERE = Path(__file__).parent
 C_DIR = HERE / "c"
 SPEC_DIR = HERE / "blocks"
-BLOCKS = ("GaitPlanner", "Mpc", "PreviewControl", "AngularMomentum", "Push")
+BLOCKS = ("GaitPlanner", "Mpc", "MpcConstrained", "PreviewControl", "AngularMomentum", "Push")
 SHARED_SOURCES = ("fmi2_glue.c", "linalg.c", "linalg.h", "block.h", "cart_table.h")
 C_FLAGS = "-std=c99 -O2 -Wall -Wextra -Werror -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion"
 STEP_SIZE = 0.01
+DAQP_VERSION = "0.11.0"
+DAQP_SHA256 = "2f27baf18d2acca14186498e651b34e0bed455627e777d3fd8ba655e7e40f920"
 GUID_NAMESPACE = uuid.UUID("6f7c3a52-2b1e-4d49-9a8e-5b0c1f7e2d10")
 
 # (unit name, SI base-unit exponents)
@@ -85,6 +95,14 @@ class Block:
     guid: str
     variables: list[Variable]
     enumerations: list[dict]
+    sources: list[str] = field(default_factory=list)  # more files of ours from c/
+    daqp: bool = False  # compiles and links the DAQP QP solver
+
+    @property
+    def c_files(self) -> list[str]:
+        """Our C sources of this block (without DAQP's)."""
+        return ["fmi2_glue.c", "linalg.c", "model_vars.c", self.source,
+                *(f for f in self.sources if f.endswith(".c"))]
 
     def by_name(self, name: str) -> Variable:
         """The variable called name (e.g. 'zmp_preview[3]')."""
@@ -134,7 +152,61 @@ def load_block(name: str) -> Block:
             variables.append(v)
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, text.decode())) + "}"
     return Block(spec["name"], spec["description"], spec["source"], guid, variables,
-                 list(enums.values()))
+                 list(enums.values()), list(spec.get("sources", [])), spec.get("daqp", False))
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "nao-balance-cosim"
+
+
+def daqp_sdist() -> Path:
+    """The daqp source distribution (DAQP_VERSION), checked against DAQP_SHA256.
+
+    Taken from NAO_COSIM_DAQP_SDIST if set, else from the cache folder, else downloaded
+    there with pip from the configured package index.
+    """
+    name = f"daqp-{DAQP_VERSION}.tar.gz"
+    given = os.environ.get("NAO_COSIM_DAQP_SDIST")
+    path = Path(given) if given else _cache_dir() / name
+    if not path.is_file():
+        if given:
+            raise RuntimeError(f"NAO_COSIM_DAQP_SDIST={given}: no such file")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+            cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps",
+                   "--no-binary", ":all:", f"daqp=={DAQP_VERSION}",
+                   "--dest", tmp]
+            done = subprocess.run(cmd, capture_output=True, text=True)
+            got = Path(tmp) / name
+            if done.returncode != 0 or not got.is_file():
+                raise RuntimeError(f"could not download {name} with pip (set "
+                                   f"NAO_COSIM_DAQP_SDIST to a local copy):\n{done.stderr}")
+            os.replace(got, path)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    if digest != DAQP_SHA256:
+        raise RuntimeError(f"{path}: SHA-256 {digest} is not that of the released "
+                           f"daqp {DAQP_VERSION} ({DAQP_SHA256})")
+    return path
+
+
+def daqp_files() -> dict[str, bytes]:
+    """DAQP's C sources and headers (flat, as its includes expect) and its licence."""
+    prefix = f"daqp-{DAQP_VERSION}/"
+    files: dict[str, bytes] = {}
+    with tarfile.open(daqp_sdist()) as tar:
+        for member in tar.getmembers():
+            rel = member.name.removeprefix(prefix)
+            folder, _, base = rel.rpartition("/")
+            wanted = ((folder == "csrc/src" and base.endswith(".c"))
+                      or (folder == "csrc/include" and base.endswith(".h")))
+            if member.isfile() and (wanted or rel == "LICENSE"):
+                data = tar.extractfile(member)
+                assert data is not None
+                files["DAQP-LICENSE" if rel == "LICENSE" else base] = data.read()
+    if "daqp.c" not in files or "api.h" not in files:
+        raise RuntimeError(f"{daqp_sdist()}: no DAQP C sources in csrc/")
+    return files
 
 
 def _fmt(value: float | int | bool) -> str:
@@ -164,7 +236,8 @@ def model_description(block: Block) -> ET.Element:
         "canNotUseMemoryManagementFunctions": "true",
     })
     files = ET.SubElement(cs, "SourceFiles")
-    for src in ("fmi2_glue.c", "linalg.c", "model_vars.c", block.source):
+    extra = sorted(f for f in daqp_files() if f.endswith(".c")) if block.daqp else []
+    for src in (*block.c_files, *extra):
         ET.SubElement(files, "File", {"name": src})
 
     used_units = sorted({v.unit for v in block.variables if v.unit})
@@ -289,8 +362,14 @@ def write_fmu_tree(block: Block, root: Path) -> None:
     sources.mkdir(parents=True)
     ET.ElementTree(model_description(block)).write(
         root / "modelDescription.xml", encoding="UTF-8", xml_declaration=True)
-    for name in (*SHARED_SOURCES, block.source):
+    for name in (*SHARED_SOURCES, block.source, *block.sources):
         shutil.copy(C_DIR / name, sources / name)
+    if block.daqp:
+        licenses = root / "documentation" / "licenses"
+        licenses.mkdir(parents=True)
+        for name, data in daqp_files().items():
+            (sources / name).write_bytes(data)
+        shutil.copy(sources / "DAQP-LICENSE", licenses / "DAQP.txt")
     header, table = c_variable_table(block)
     (sources / "model_vars.h").write_text(header)
     (sources / "model_vars.c").write_text(table)

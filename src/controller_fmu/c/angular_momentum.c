@@ -14,6 +14,7 @@ typedef struct {
 
 size_t model_data_size(void) { return sizeof(AmData); }
 size_t model_work_size(void) { return 0; }
+void model_free(ModelInstance *m) { (void)m; }
 
 fmi2Status model_init(ModelInstance *m) {
     AmData *d = (AmData *)m->data;

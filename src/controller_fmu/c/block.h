@@ -74,6 +74,8 @@ size_t model_work_size(void);
 /* Check the parameters (beyond the table's ranges), compute the derived data from them and
  * reset the state to its initial value. Called at initialization and on demand before. */
 fmi2Status model_init(ModelInstance *m);
+/* Release what model_init allocated outside data and work (called by fmi2FreeInstance). */
+void model_free(ModelInstance *m);
 /* Compute the outputs from the state and the current inputs. */
 void model_outputs(ModelInstance *m);
 /* Advance the state from t to t + h with the inputs held at their values at t. */

@@ -188,6 +188,7 @@ void fmi2FreeInstance(fmi2Component c) {
     ModelInstance *m = (ModelInstance *)c;
     if (m == NULL || m->magic != INSTANCE_MAGIC) return;
     m->magic = FREED_MAGIC;
+    model_free(m);
     free(m->instance_name);
     free(m->data);
     free(m->work);

@@ -59,6 +59,7 @@ static Plan plan_at(const ModelInstance *m, double t) {
 
 size_t model_data_size(void) { return 0; }
 size_t model_work_size(void) { return 0; }
+void model_free(ModelInstance *m) { (void)m; }
 
 fmi2Status model_init(ModelInstance *m) {
     if (!(m->r[R_double_support_time] < m->r[R_step_time]))

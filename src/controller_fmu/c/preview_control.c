@@ -20,6 +20,7 @@ typedef struct {
 
 size_t model_data_size(void) { return sizeof(PreviewData); }
 size_t model_work_size(void) { return 7 * 16 * sizeof(double); /* dare_sda */ }
+void model_free(ModelInstance *m) { (void)m; }
 
 fmi2Status model_init(ModelInstance *m) {
     PreviewData *d = (PreviewData *)m->data;

@@ -9,6 +9,7 @@
 
 size_t model_data_size(void) { return 0; }
 size_t model_work_size(void) { return 0; }
+void model_free(ModelInstance *m) { (void)m; }
 
 fmi2Status model_init(ModelInstance *m) {
     (void)m;

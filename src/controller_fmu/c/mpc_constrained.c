@@ -1,0 +1,275 @@
+/* MpcConstrained: Wieber (2006) linear MPC with the ZMP kept inside the support polygon.
+ *
+ * At step k it minimises the cost of Mpc,
+ *   ½ Uᵀ (PuᵀPu + αI) U + Uᵀ Puᵀ (Px x_k − Zref),
+ * over the jerks U = (u_k..u_{k+N-1}), subject to
+ *   support_min[j] + margin ≤ (Px x_k + Pu U)_j ≤ support_max[j] − margin,  j = 1..N,
+ *   |ẍ_{k+j}| ≤ acc_max (if acc_max > 0),   |u_{k+j-1}| ≤ jerk_max (if jerk_max > 0),
+ * with DAQP (a dual active-set solver, built from its released sources into this FMU), and
+ * applies the first jerk. The QP's Hessian and constraint matrix depend on the parameters
+ * only: DAQP factors them once; a step updates the linear term and the bounds.
+ *
+ * Warm start: the optimal working set of the last step (optionally shifted by one sample,
+ * since constraint j at k+1 is constraint j+1 at k) is kept in the model data, so that it is
+ * part of the FMU state, and handed to DAQP as the starting working set.
+ *
+ * An infeasible or failed QP applies the unconstrained MPC instead (qp_status 1 or 2) and
+ * logs a warning when the failures start and when they end.
+ * Python reference: controller_fmu/mpc_constrained.py. */
+#include <math.h>
+#include <string.h>
+
+#include "api.h"   /* DAQP */
+#include "utils.h" /* DAQP: daqp_update_ldp */
+#include "block.h"
+#include "cart_table.h"
+#include "mpc_core.h"
+
+#define N_MAX MPC_N_MAX
+#define M_MAX (3 * N_MAX) /* jerk bounds, ZMP rows, acceleration rows */
+
+enum { QP_SOLVED = 0, QP_INFEASIBLE = 1, QP_FAILED = 2 };
+
+/* What the solver's matrices are built from; the workspace is rebuilt when it changes (on
+ * initialization, a reset, or restoring an FMU state saved with other parameters). */
+typedef struct {
+    int n, with_jerk, with_acc, max_iter;
+    double T, h, alpha;
+} SolverKey;
+
+typedef struct {
+    MpcGains g;                     /* the unconstrained MPC (fallback) */
+    SolverKey key;
+    double x[3];                    /* model state (x, ẋ, ẍ) */
+    double jerk;                    /* jerk applied over the last step */
+    int sense[M_MAX];               /* the last optimal working set (DAQP sense bits) */
+    int status, active, iterations;
+    int failing;                    /* the last step fell back */
+    int fallbacks;                  /* steps that fell back since the failures started */
+} McData;
+
+typedef struct {
+    int ready;                      /* ws holds a set-up workspace for key */
+    SolverKey key;
+    DAQPWorkspace ws;
+    DAQPProblem qp;
+    DAQPSettings settings;
+    double H[N_MAX * N_MAX];
+    double A[2 * N_MAX * N_MAX];    /* ZMP rows Pu, then acceleration rows T·(lower ones) */
+    double f[N_MAX], bl[M_MAX], bu[M_MAX], u[N_MAX], lam[M_MAX];
+    int qp_sense[M_MAX];
+    double scratch[MPC_GAINS_SCRATCH];
+} McWork;
+
+size_t model_data_size(void) { return sizeof(McData); }
+size_t model_work_size(void) { return sizeof(McWork); }
+
+static void solver_free(McWork *w) {
+    if (!w->ready) return;
+    w->ws.settings = NULL; /* ours, not DAQP's to free */
+    free_daqp_workspace(&w->ws);
+    free_daqp_ldp(&w->ws);
+    w->ready = 0;
+}
+
+void model_free(ModelInstance *m) { solver_free((McWork *)m->work); }
+
+static SolverKey solver_key(const ModelInstance *m, const MpcGains *g) {
+    SolverKey k;
+    memset(&k, 0, sizeof k); /* the padding too: keys are compared with memcmp */
+    k.n = g->n;
+    k.with_jerk = m->r[R_jerk_max] > 0.0;
+    k.with_acc = m->r[R_acc_max] > 0.0;
+    k.max_iter = m->i[I_qp_max_iterations];
+    k.T = m->r[R_sample_time];
+    k.h = g->h;
+    k.alpha = m->r[R_jerk_weight];
+    return k;
+}
+
+/* Build the QP's fixed matrices for key and set DAQP up on them. */
+static fmi2Status solver_setup(ModelInstance *m, const SolverKey *key) {
+    McWork *w = (McWork *)m->work;
+    const size_t N = (size_t)key->n;
+    const int ms = key->with_jerk ? key->n : 0;
+    const int rows = key->n * (key->with_acc ? 2 : 1);
+    size_t i, j;
+    int flag;
+
+    solver_free(w);
+    mpc_prediction_pu(N, key->T, key->h, w->A);
+    for (i = 0; i < N; i++)
+        for (j = 0; j < N; j++) {
+            double s = i == j ? key->alpha : 0.0;
+            size_t r;
+            for (r = i > j ? i : j; r < N; r++) s += w->A[r * N + i] * w->A[r * N + j];
+            w->H[i * N + j] = s;
+        }
+    if (key->with_acc) /* ẍ_{k+j} = ẍ_k + T·(u_k + … + u_{k+j-1}) */
+        for (i = 0; i < N; i++)
+            for (j = 0; j < N; j++) w->A[(N + i) * N + j] = j <= i ? key->T : 0.0;
+    memset(w->f, 0, sizeof w->f);
+    for (i = 0; i < M_MAX; i++) {
+        w->bl[i] = -DAQP_INF;
+        w->bu[i] = DAQP_INF;
+        w->qp_sense[i] = 0;
+    }
+    memset(&w->qp, 0, sizeof w->qp);
+    w->qp.n = key->n;
+    w->qp.m = ms + rows;
+    w->qp.ms = ms;
+    w->qp.H = w->H;
+    w->qp.f = w->f;
+    w->qp.A = w->A;
+    w->qp.bupper = w->bu;
+    w->qp.blower = w->bl;
+    w->qp.sense = w->qp_sense;
+    daqp_default_settings(&w->settings);
+    w->settings.iter_limit = key->max_iter;
+    memset(&w->ws, 0, sizeof w->ws);
+    w->ws.settings = &w->settings;
+    flag = setup_daqp(&w->qp, &w->ws, NULL);
+    if (flag < 0)
+        return block_error(m, "jerk_weight", "DAQP could not set up the QP (exit flag %d)", flag);
+    w->key = *key;
+    w->ready = 1;
+    return fmi2OK;
+}
+
+fmi2Status model_init(ModelInstance *m) {
+    McData *d = (McData *)m->data;
+    McWork *w = (McWork *)m->work;
+    fmi2Status status = mpc_gains_init(m, &d->g, w->scratch), setup;
+    if (status > fmi2Warning) return status;
+    d->key = solver_key(m, &d->g);
+    setup = solver_setup(m, &d->key);
+    if (setup != fmi2OK) return setup;
+    memset(d->x, 0, sizeof d->x);
+    memset(d->sense, 0, sizeof d->sense);
+    d->jerk = 0.0;
+    d->status = QP_SOLVED;
+    d->active = d->iterations = d->failing = d->fallbacks = 0;
+    return status;
+}
+
+void model_outputs(ModelInstance *m) {
+    const McData *d = (const McData *)m->data;
+    CART_TABLE_OUTPUTS(m, d->x, d->jerk, d->g.h);
+    m->b[B_loop_stable] = d->g.rho < 1.0;
+    m->i[I_active_constraints] = d->active;
+    m->i[I_qp_status] = d->status;
+    m->i[I_qp_iterations] = d->iterations;
+}
+
+/* The starting working set of this step from the last optimal one (warm_start 0, 1, 2). */
+static void warm_start(const ModelInstance *m, const McData *d, McWork *w) {
+    const int n = w->key.n, blocks = w->qp.m / n, mode = m->i[I_warm_start];
+    int b, j;
+    for (b = 0; b < blocks; b++)
+        for (j = 0; j < n; j++) {
+            const int from = mode == 2 ? j + 1 : j;
+            w->qp_sense[b * n + j] =
+                mode == 0 || from >= n ? 0 : d->sense[b * n + from] & (DAQP_ACTIVE | DAQP_LOWER);
+        }
+}
+
+/* Bounds and linear term of this step's QP from state x and the previews; returns the first
+ * sample (1-based) whose support bounds leave no room once the margin is taken, or 0. */
+static int fill_qp(const ModelInstance *m, McWork *w, const double x[3]) {
+    const int n = w->key.n, ms = w->qp.ms;
+    const double T = w->key.T, h = w->key.h, margin = m->r[R_zmp_margin];
+    const double *zref = &m->r[R_zmp_preview], *lo = &m->r[R_support_min_preview],
+                 *hi = &m->r[R_support_max_preview];
+    double e[N_MAX];
+    int i, j, empty = 0;
+    for (j = 0; j < n; j++) {
+        const double free_zmp = mpc_px_dot(j + 1, T, h, x);
+        e[j] = free_zmp - zref[j];
+        w->bl[ms + j] = lo[j] + margin - free_zmp;
+        w->bu[ms + j] = hi[j] - margin - free_zmp;
+        if (empty == 0 && w->bl[ms + j] > w->bu[ms + j]) empty = j + 1;
+    }
+    for (i = 0; i < n; i++) { /* f = Puᵀ e */
+        double s = 0.0;
+        for (j = i; j < n; j++) s += w->A[j * n + i] * e[j];
+        w->f[i] = s;
+    }
+    if (ms > 0)
+        for (j = 0; j < n; j++) {
+            w->bl[j] = -m->r[R_jerk_max];
+            w->bu[j] = m->r[R_jerk_max];
+        }
+    if (w->key.with_acc)
+        for (j = 0; j < n; j++) {
+            w->bl[ms + n + j] = -m->r[R_acc_max] - x[2];
+            w->bu[ms + n + j] = m->r[R_acc_max] - x[2];
+        }
+    return empty;
+}
+
+/* Solve this step's QP; on success the first jerk is in w->u[0]. */
+static int solve_qp(ModelInstance *m, McData *d, McWork *w, double t) {
+    DAQPResult res;
+    int flag, i, empty = fill_qp(m, w, d->x);
+    memset(&res, 0, sizeof res);
+    d->iterations = 0;
+    if (empty) {
+        if (!d->failing)
+            block_log(m, fmi2Warning,
+                      "MpcConstrained: at t = %.4f s the support bounds at sample %d leave no "
+                      "room for the ZMP (support_min_preview[%d] + zmp_margin > "
+                      "support_max_preview[%d])",
+                      t, empty, empty, empty);
+        return QP_INFEASIBLE;
+    }
+    warm_start(m, d, w);
+    flag = daqp_update_ldp(DAQP_UPDATE_v | DAQP_UPDATE_d | DAQP_UPDATE_sense, &w->ws, &w->qp);
+    if (flag >= 0) {
+        res.x = w->u;
+        res.lam = w->lam;
+        daqp_solve(&res, &w->ws);
+        flag = res.exitflag;
+        d->iterations = res.iter;
+    }
+    if (flag > 0) {
+        const int free_optimum = (w->ws.state & DAQP_STATE_UNCONSTRAINED) != 0;
+        d->active = 0;
+        for (i = 0; i < w->qp.m; i++) {
+            d->sense[i] = free_optimum ? 0 : w->ws.sense[i] & (DAQP_ACTIVE | DAQP_LOWER);
+            d->active += !free_optimum && w->lam[i] != 0.0;
+        }
+        return QP_SOLVED;
+    }
+    if (!d->failing)
+        block_log(m, fmi2Warning, "MpcConstrained: at t = %.4f s the QP is %s (DAQP exit flag %d)",
+                  t, flag == DAQP_EXIT_INFEASIBLE ? "infeasible" : "not solved", flag);
+    return flag == DAQP_EXIT_INFEASIBLE ? QP_INFEASIBLE : QP_FAILED;
+}
+
+fmi2Status model_step(ModelInstance *m, double t, double step) {
+    McData *d = (McData *)m->data;
+    McWork *w = (McWork *)m->work;
+    const double T = m->r[R_sample_time];
+    if (cart_table_check_step(m, step, T) != fmi2OK) return fmi2Error;
+    if (!w->ready || memcmp(&w->key, &d->key, sizeof d->key) != 0) {
+        if (solver_setup(m, &d->key) != fmi2OK) return fmi2Error;
+    }
+    if (m->b[B_use_feedback]) CART_TABLE_TAKE_MEASURED(m, d->x);
+    d->status = solve_qp(m, d, w, t);
+    if (d->status == QP_SOLVED) {
+        if (d->failing)
+            block_log(m, fmi2Warning,
+                      "MpcConstrained: QP solved again at t = %.4f s after %d fallback step(s)",
+                      t, d->fallbacks);
+        d->failing = d->fallbacks = 0;
+        d->jerk = w->u[0];
+    } else {
+        d->failing = 1;
+        d->fallbacks++;
+        d->active = 0;
+        memset(d->sense, 0, sizeof d->sense);
+        d->jerk = mpc_gains_jerk(&d->g, &m->r[R_zmp_preview], d->x);
+    }
+    cart_table_step(d->x, T, d->jerk);
+    return fmi2OK;
+}

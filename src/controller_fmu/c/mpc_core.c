@@ -1,0 +1,84 @@
+/* The closed-form MPC gains shared by Mpc and MpcConstrained (see mpc_core.h). */
+#include <string.h>
+
+#include "cart_table.h"
+#include "linalg.h"
+#include "mpc_core.h"
+
+void mpc_prediction_pu(size_t N, double T, double h, double *Pu) {
+    size_t i, j;
+    /* (1 + 3d + 3d²) T³/6 − T h with d = j − i. */
+    for (j = 0; j < N; j++)
+        for (i = 0; i < N; i++) {
+            const double dd = (double)j - (double)i;
+            Pu[j * N + i] = j >= i ? (1 + 3 * dd + 3 * dd * dd) * T * T * T / 6 - T * h : 0.0;
+        }
+}
+
+fmi2Status mpc_gains_init(ModelInstance *m, MpcGains *g, double *scratch) {
+    double *Pu = scratch, *H = Pu + MPC_N_MAX * MPC_N_MAX, *y = H + MPC_N_MAX * MPC_N_MAX;
+    const double T = m->r[R_sample_time], alpha = m->r[R_jerk_weight];
+    const int n = m->i[I_horizon];
+    const size_t N = (size_t)n;
+    double A[9], B[3], Acl[9];
+    size_t i, j, k;
+
+    g->n = n;
+    g->h = m->r[R_com_height] / m->r[R_gravity];
+    mpc_prediction_pu(N, T, g->h, Pu);
+    /* H = Puᵀ Pu + alpha I */
+    mat_tmul(N, N, N, Pu, Pu, H);
+    for (i = 0; i < N; i++) H[i * N + i] += alpha;
+    if (cholesky(N, H) != 0)
+        return block_error(m, "jerk_weight", "Pu'Pu + jerk_weight*I is not positive definite");
+    /* kref = Pu H⁻¹ e1: the first row of H⁻¹ Puᵀ. */
+    memset(y, 0, N * sizeof *y);
+    y[0] = 1.0;
+    cholesky_solve(N, H, y);
+    memset(g->kref, 0, sizeof g->kref);
+    for (j = 0; j < N; j++) {
+        double s = 0.0;
+        for (i = 0; i <= j; i++) s += Pu[j * N + i] * y[i];
+        g->kref[j] = s;
+    }
+    /* kx = kref · Px, with row j of Px = (1, jT, j²T²/2 − h), j = 1..N. */
+    g->kx[0] = g->kx[1] = g->kx[2] = 0.0;
+    for (j = 0; j < N; j++) {
+        const double jj = (double)(j + 1);
+        g->kx[0] += g->kref[j];
+        g->kx[1] += g->kref[j] * jj * T;
+        g->kx[2] += g->kref[j] * (jj * jj * T * T / 2 - g->h);
+    }
+    /* The closed loop A − B kx of x_{k+1} = A x_k + B u_k (cart_table_step). */
+    for (k = 0; k < 3; k++) {
+        double e[3] = {0.0, 0.0, 0.0};
+        e[k] = 1.0;
+        cart_table_step(e, T, 0.0);
+        for (i = 0; i < 3; i++) A[i * 3 + k] = e[i];
+    }
+    B[0] = B[1] = B[2] = 0.0;
+    cart_table_step(B, T, 1.0);
+    for (i = 0; i < 3; i++)
+        for (k = 0; k < 3; k++) Acl[i * 3 + k] = A[i * 3 + k] - B[i] * g->kx[k];
+    g->rho = spectral_radius3(Acl);
+    for (j = 0; j < PREVIEW_LENGTH; j++) m->r[R_gain_ref + j] = g->kref[j];
+    for (k = 0; k < 3; k++) m->r[R_gain_state + k] = g->kx[k];
+    m->r[R_spectral_radius] = g->rho;
+    if (!(g->rho < 1.0)) {
+        block_log(m, fmi2Warning,
+                  "%s: the unconstrained receding-horizon loop is unstable: spectral radius "
+                  "%.6f >= 1 (jerk_weight %g, horizon %d); the model CoM will diverge",
+                  MODEL_NAME, g->rho, alpha, n);
+        return fmi2Warning;
+    }
+    block_log(m, fmi2OK, "%s: spectral radius of the nominal closed loop %.6f", MODEL_NAME,
+              g->rho);
+    return fmi2OK;
+}
+
+double mpc_gains_jerk(const MpcGains *g, const double *preview, const double x[3]) {
+    double u = 0.0;
+    int j;
+    for (j = 0; j < g->n; j++) u += g->kref[j] * preview[j];
+    return u - (g->kx[0] * x[0] + g->kx[1] * x[1] + g->kx[2] * x[2]);
+}

@@ -1,0 +1,42 @@
+/* The unconstrained receding-horizon MPC of Wieber (2006) on the cart-table model, shared by
+ * Mpc (which applies it) and MpcConstrained (whose QP has the same cost and which falls back
+ * to it when the QP fails). Python reference: controller_fmu/mpc.py. */
+#ifndef MPC_CORE_H
+#define MPC_CORE_H
+
+#include <stddef.h>
+
+#include "block.h"
+
+#define MPC_N_MAX PREVIEW_LENGTH
+
+typedef struct {
+    int n;                          /* horizon N */
+    double h;                       /* z_c / g */
+    double kref[PREVIEW_LENGTH];    /* u_k = kref · zmp_preview − kx · x_k */
+    double kx[3];
+    double rho;                     /* spectral radius of A − B kx */
+} MpcGains;
+
+/* Doubles of scratch space mpc_gains_init needs. */
+#define MPC_GAINS_SCRATCH (2 * MPC_N_MAX * MPC_N_MAX + MPC_N_MAX)
+
+/* Wieber's ZMP prediction matrix Pu (N×N, row-major, lower triangular): Z = Px x + Pu U. */
+void mpc_prediction_pu(size_t N, double T, double h, double *Pu);
+
+/* Row j = 1..N of Px times x: the predicted ZMP at k + j from the state alone. */
+static inline double mpc_px_dot(int j, double T, double h, const double x[3]) {
+    const double jt = (double)j * T;
+    return x[0] + jt * x[1] + (jt * jt / 2 - h) * x[2];
+}
+
+/* Derive the closed-form gains from the block's parameters (com_height, gravity, horizon,
+ * jerk_weight, sample_time), write the calculated parameters gain_ref, gain_state and
+ * spectral_radius, and warn if the nominal loop is unstable. scratch holds
+ * MPC_GAINS_SCRATCH doubles. Returns fmi2OK, fmi2Warning (unstable) or fmi2Error. */
+fmi2Status mpc_gains_init(ModelInstance *m, MpcGains *g, double *scratch);
+
+/* The unconstrained first jerk (m/s³) for state x and the ZMP preview. */
+double mpc_gains_jerk(const MpcGains *g, const double *preview, const double x[3]);
+
+#endif

@@ -1,0 +1,104 @@
+"""MpcConstrained reference: Wieber's (2006) MPC with the ZMP kept inside the support polygon.
+
+At step k it minimises the cost of Mpc over the jerks U = (u_k..u_{k+N-1}),
+    ½ Uᵀ (PuᵀPu + αI) U + Uᵀ Puᵀ (Px x_k − Zref),
+subject to  support_min[j] + margin ≤ (Px x_k + Pu U)_j ≤ support_max[j] − margin  (j = 1..N),
+|ẍ_{k+j}| ≤ acc_max and |u_{k+j-1}| ≤ jerk_max (each only when > 0), and applies the first
+jerk. An infeasible QP applies the unconstrained MPC instead.
+
+The QP is solved here with quadprog (Goldfarb–Idnani), a different active-set method from the
+C block's DAQP, so that the tests hold the FMU against an independent solver.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import quadprog
+
+from controller_fmu.mpc import Mpc
+
+QP_SOLVED, QP_INFEASIBLE, QP_FAILED = 0, 1, 2
+
+
+@dataclass
+class QP:
+    """min ½ UᵀHU + fᵀU  s.t.  lower ≤ G U ≤ upper (rows of G: ZMP, acceleration, jerk)."""
+
+    H: np.ndarray
+    f: np.ndarray
+    G: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    n_zmp: int  # the first n_zmp rows of G are the ZMP constraints
+
+
+@dataclass
+class MpcConstrained(Mpc):
+    """Mpc with support constraints. zmp_margin in m, acc_max in m/s², jerk_max in m/s³
+    (0 = unbounded)."""
+
+    zmp_margin: float = 0.0
+    acc_max: float = 0.0
+    jerk_max: float = 0.0
+    qp_status: int = QP_SOLVED
+    active_constraints: int = 0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("zmp_margin", "acc_max", "jerk_max"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0")
+        self.Px, self.Pu = self.model.prediction_matrices(self.horizon)
+        self.H = self.Pu.T @ self.Pu + self.jerk_weight * np.eye(self.horizon)
+
+    def qp(self, x: np.ndarray, zmp_preview: np.ndarray, support_min: np.ndarray,
+           support_max: np.ndarray) -> QP:
+        """This step's QP from state x and the previews (m) over the horizon."""
+        n, T = self.horizon, self.sample_time
+        free = self.Px @ x
+        rows = [self.Pu]
+        lower = [support_min[:n] + self.zmp_margin - free]
+        upper = [support_max[:n] - self.zmp_margin - free]
+        if self.acc_max > 0:
+            rows.append(T * np.tril(np.ones((n, n))))
+            lower.append(np.full(n, -self.acc_max - x[2]))
+            upper.append(np.full(n, self.acc_max - x[2]))
+        if self.jerk_max > 0:
+            rows.append(np.eye(n))
+            lower.append(np.full(n, -self.jerk_max))
+            upper.append(np.full(n, self.jerk_max))
+        return QP(self.H, self.Pu.T @ (free - zmp_preview[:n]), np.vstack(rows),
+                  np.concatenate(lower), np.concatenate(upper), n)
+
+    def solve(self, qp: QP) -> tuple[np.ndarray | None, int, int]:
+        """(U or None, qp_status, number of active constraints) of one QP."""
+        if np.any(qp.lower > qp.upper):
+            return None, QP_INFEASIBLE, 0
+        # quadprog: min ½xᵀGx − aᵀx  s.t.  Cᵀx ≥ b, here both sides of every row
+        C = np.vstack([qp.G, -qp.G]).T
+        b = np.concatenate([qp.lower, -qp.upper])
+        try:
+            u, _, _, _, multipliers, _ = quadprog.solve_qp(qp.H, -qp.f, C, b)
+        except ValueError as e:
+            status = QP_INFEASIBLE if "inconsistent" in str(e) else QP_FAILED
+            return None, status, 0
+        return u, QP_SOLVED, int(np.count_nonzero(multipliers))
+
+    def step(self, zmp_preview: np.ndarray, support_min_preview: np.ndarray,
+             support_max_preview: np.ndarray, measured: np.ndarray | None = None) -> None:
+        """Advance one sample. measured = (x, ẋ, ẍ) replaces the model state if use_feedback."""
+        if self.use_feedback:
+            if measured is None:
+                raise ValueError("use_feedback needs the measured state")
+            self.state = np.asarray(measured, dtype=float).copy()
+        zmp_preview = np.asarray(zmp_preview, dtype=float)
+        qp = self.qp(self.state, zmp_preview, np.asarray(support_min_preview, dtype=float),
+                     np.asarray(support_max_preview, dtype=float))
+        u, self.qp_status, self.active_constraints = self.solve(qp)
+        self.com_jerk = float(u[0]) if u is not None else self.jerk(self.state, zmp_preview)
+        self.state = self.model.step(self.state, self.com_jerk)
+
+    def outputs(self) -> dict[str, float]:
+        """Mpc's outputs plus active_constraints and qp_status."""
+        return super().outputs() | {"active_constraints": self.active_constraints,
+                                    "qp_status": self.qp_status}
