@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import hashlib
 import math
 import os
 import shutil
-import hashlib
 import subprocess
 import sys
 import tarfile
