@@ -17,8 +17,12 @@ from orchestrator.instance import FmuInstance
 from tests.conftest import fmu_file
 
 REFERENCES = {"GaitPlanner": controller_fmu.GaitPlanner, "Mpc": controller_fmu.Mpc,
+              "MpcConstrained": controller_fmu.MpcConstrained,
               "PreviewControl": controller_fmu.PreviewControl,
               "AngularMomentum": controller_fmu.AngularMomentum, "Push": controller_fmu.Push}
+# Settings of the C block's QP solver (DAQP) that the reference's solver (quadprog) has no
+# counterpart for; every other parameter must be a field of the reference with the same default.
+SOLVER_SETTINGS = {"MpcConstrained": {"warm_start", "qp_max_iterations"}}
 
 
 @pytest.mark.parametrize("name", BLOCKS)
@@ -51,7 +55,8 @@ def test_model_description_is_complete(name: str) -> None:
 @pytest.mark.parametrize("name", BLOCKS)
 def test_reference_defaults_match_the_fmu_start_values(name: str) -> None:
     md = read_model_description(str(fmu_file(name)))
-    starts = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    starts = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"
+              and v.name not in SOLVER_SETTINGS.get(name, ())}
     compared = 0
     for f in dataclasses.fields(REFERENCES[name]):
         if f.name in starts:

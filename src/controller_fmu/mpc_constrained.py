@@ -7,7 +7,11 @@ subject to  support_min[j] + margin ≤ (Px x_k + Pu U)_j ≤ support_max[j] −
 jerk. An infeasible QP applies the unconstrained MPC instead.
 
 The QP is solved here with quadprog (Goldfarb–Idnani), a different active-set method from the
-C block's DAQP, so that the tests hold the FMU against an independent solver.
+C block's DAQP, so that the tests hold the FMU against an independent solver; and in other
+coordinates: the ZMP trajectory Z = Px x + Pu U instead of the jerks (Pu is invertible). There
+the support constraints are plain bounds and the Hessian is better conditioned; in the jerk
+coordinates quadprog reports "inconsistent constraints" on feasible QPs of this block once
+acceleration and jerk bounds are added.
 """
 
 from dataclasses import dataclass
@@ -29,7 +33,7 @@ class QP:
     G: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    n_zmp: int  # the first n_zmp rows of G are the ZMP constraints
+    free: np.ndarray  # Px x: the predicted ZMP (m) with U = 0
 
 
 @dataclass
@@ -50,6 +54,7 @@ class MpcConstrained(Mpc):
                 raise ValueError(f"{name} must be >= 0")
         self.Px, self.Pu = self.model.prediction_matrices(self.horizon)
         self.H = self.Pu.T @ self.Pu + self.jerk_weight * np.eye(self.horizon)
+        self.Pu_inv = np.linalg.inv(self.Pu)  # U = Pu⁻¹ (Z − Px x)
 
     def qp(self, x: np.ndarray, zmp_preview: np.ndarray, support_min: np.ndarray,
            support_max: np.ndarray) -> QP:
@@ -68,21 +73,26 @@ class MpcConstrained(Mpc):
             lower.append(np.full(n, -self.jerk_max))
             upper.append(np.full(n, self.jerk_max))
         return QP(self.H, self.Pu.T @ (free - zmp_preview[:n]), np.vstack(rows),
-                  np.concatenate(lower), np.concatenate(upper), n)
+                  np.concatenate(lower), np.concatenate(upper), free)
 
     def solve(self, qp: QP) -> tuple[np.ndarray | None, int, int]:
         """(U or None, qp_status, number of active constraints) of one QP."""
         if np.any(qp.lower > qp.upper):
             return None, QP_INFEASIBLE, 0
-        # quadprog: min ½xᵀGx − aᵀx  s.t.  Cᵀx ≥ b, here both sides of every row
-        C = np.vstack([qp.G, -qp.G]).T
-        b = np.concatenate([qp.lower, -qp.upper])
+        # in the ZMP coordinates Z: U = P (Z − free) with P = Pu⁻¹
+        P = self.Pu_inv
+        HZ = P.T @ qp.H @ P
+        fZ = P.T @ (qp.f - qp.H @ P @ qp.free)
+        GZ, shift = qp.G @ P, qp.G @ P @ qp.free
+        # quadprog: min ½zᵀGz − aᵀz  s.t.  Cᵀz ≥ b, here both sides of every row
+        C = np.vstack([GZ, -GZ]).T
+        b = np.concatenate([qp.lower + shift, -(qp.upper + shift)])
         try:
-            u, _, _, _, multipliers, _ = quadprog.solve_qp(qp.H, -qp.f, C, b)
+            z, _, _, _, multipliers, _ = quadprog.solve_qp(HZ, -fZ, C, b)
         except ValueError as e:
             status = QP_INFEASIBLE if "inconsistent" in str(e) else QP_FAILED
             return None, status, 0
-        return u, QP_SOLVED, int(np.count_nonzero(multipliers))
+        return P @ (z - qp.free), QP_SOLVED, int(np.count_nonzero(multipliers))
 
     def step(self, zmp_preview: np.ndarray, support_min_preview: np.ndarray,
              support_max_preview: np.ndarray, measured: np.ndarray | None = None) -> None:

@@ -1,0 +1,207 @@
+"""MpcConstrained: the C FMU (DAQP) against the reference (quadprog), against the
+unconstrained Mpc when nothing is active, the support polygon on a plan the unconstrained MPC
+cannot follow, the optional bounds, infeasible bounds and the solver state."""
+
+import numpy as np
+import pytest
+
+from controller_fmu.gait_planner import GaitPlanner
+from controller_fmu.mpc_constrained import QP_INFEASIBLE, QP_SOLVED, MpcConstrained
+from orchestrator.instance import FmuInstance
+from tests.conftest import fmu_file
+from tests.controller_helpers import (
+    T,
+    plan_previews,
+    run_com_generator,
+    run_constrained,
+)
+
+# Short steps, long strides: 12 cm every 0.3 s on a 7 cm sole.
+FAST = {"step_time": 0.3, "step_length": 0.12, "double_support_time": 0.05}
+STEPS = 500
+
+
+def reference_run(ref: MpcConstrained, previews: dict, measured: np.ndarray | None = None,
+                  ) -> dict[str, np.ndarray]:
+    """Step the reference; its outputs and the predicted ZMP over the horizon at each step."""
+    rows, predicted = [], []
+    for k in range(len(previews["zmp_preview"])):
+        x = ref.state if measured is None else measured[k]
+        qp = ref.qp(x, previews["zmp_preview"][k], previews["support_min_preview"][k],
+                    previews["support_max_preview"][k])
+        u, _, _ = ref.solve(qp)
+        if u is not None:
+            predicted.append(ref.Px @ x + ref.Pu @ u)
+        ref.step(previews["zmp_preview"][k], previews["support_min_preview"][k],
+                 previews["support_max_preview"][k], None if measured is None else measured[k])
+        out = ref.outputs()
+        rows.append([out[n] for n in ("com_x", "zmp", "com_jerk", "com_ax",
+                                      "active_constraints", "qp_status")])
+    data = np.array(rows)
+    names = ("com_x", "zmp", "com_jerk", "com_ax", "active_constraints", "qp_status")
+    return {n: data[:, i] for i, n in enumerate(names)} | {"predicted": np.array(predicted)}
+
+
+def violation(zmp: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Largest distance (m) by which zmp leaves [lo, hi] (negative: inside everywhere)."""
+    return float(np.max(np.maximum(lo - zmp, zmp - hi)))
+
+
+def test_with_no_active_constraint_it_is_the_unconstrained_mpc() -> None:
+    previews = plan_previews(700)  # the paper's walk stays well inside the soles
+    c = run_constrained({}, previews)
+    free = run_com_generator("Mpc", {}, np.zeros(700), previews["zmp_preview"])
+    assert np.all(c["active_constraints"] == 0) and np.all(c["qp_status"] == QP_SOLVED)
+    for name in ("com_x", "com_vx", "com_ax", "zmp"):
+        np.testing.assert_allclose(c[name], free[name], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(c["com_jerk"], free["com_jerk"], rtol=1e-9, atol=1e-9)
+
+
+def test_on_a_fast_plan_the_zmp_stays_inside_where_the_unconstrained_mpc_leaves() -> None:
+    previews = plan_previews(STEPS, **FAST)
+    # output k is the model state at t_{k+1}; its bounds are the first preview sample at t_k
+    lo, hi = previews["support_min_preview"][:, 0], previews["support_max_preview"][:, 0]
+    free = run_com_generator("Mpc", {}, np.zeros(STEPS), previews["zmp_preview"])
+    assert violation(free["zmp"], lo, hi) > 2e-3  # the unconstrained MPC leaves by > 2 mm
+    c = run_constrained({}, previews)
+    assert np.all(c["qp_status"] == QP_SOLVED) and c["active_constraints"].max() >= 2
+    assert violation(c["zmp"], lo, hi) <= 1e-9  # realized model ZMP
+    ref = reference_run(MpcConstrained(), previews)
+    assert violation(ref["predicted"], previews["support_min_preview"],
+                     previews["support_max_preview"]) <= 1e-9  # every predicted ZMP
+    np.testing.assert_allclose(c["com_x"], ref["com_x"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(c["zmp"], ref["zmp"], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(c["active_constraints"], ref["active_constraints"])
+
+
+def test_the_margin_and_an_acceleration_bound_hold() -> None:
+    previews = plan_previews(STEPS, **FAST)
+    lo, hi = previews["support_min_preview"][:, 0], previews["support_max_preview"][:, 0]
+    params = {"zmp_margin": 0.005, "acc_max": 1.3}
+    c = run_constrained(params, previews)
+    ref = reference_run(MpcConstrained(**params), previews)
+    assert np.all(c["qp_status"] == QP_SOLVED)
+    assert violation(c["zmp"], lo + 0.005, hi - 0.005) <= 1e-9
+    assert np.max(np.abs(c["com_ax"])) <= 1.3 + 1e-9
+    free = run_constrained({"zmp_margin": 0.005}, previews)
+    assert np.max(np.abs(free["com_ax"])) > 1.5  # the bound shapes the motion
+    np.testing.assert_allclose(c["com_x"], ref["com_x"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(c["com_jerk"], ref["com_jerk"], rtol=1e-7, atol=1e-7)
+    np.testing.assert_array_equal(c["active_constraints"], ref["active_constraints"])
+
+
+def test_with_jerk_and_acceleration_bounds_each_solve_is_the_osqp_optimum() -> None:
+    """Jerk bounds make degenerate QPs (see the reference's docstring): each of the C block's
+    solves is checked against OSQP, solved to 1e-10 from the same state."""
+    osqp = pytest.importorskip("osqp")  # installed by the set-up (the bench extra)
+    from scipy import sparse
+
+    previews = plan_previews(STEPS, **FAST)
+    lo, hi = previews["support_min_preview"][:, 0], previews["support_max_preview"][:, 0]
+    params = {"zmp_margin": 0.005, "acc_max": 1.3, "jerk_max": 30.0}
+    c = run_constrained(params, previews)
+    assert np.all(c["qp_status"] == QP_SOLVED)
+    assert violation(c["zmp"], lo + 0.005, hi - 0.005) <= 1e-9
+    assert np.max(np.abs(c["com_ax"])) <= 1.3 + 1e-9
+    assert np.max(np.abs(c["com_jerk"])) <= 30.0 + 1e-9
+    free = run_constrained({"zmp_margin": 0.005, "acc_max": 1.3}, previews)
+    assert np.max(np.abs(free["com_jerk"])) > 34.0  # the bound shapes the motion
+    states = np.column_stack([c["com_x"], c["com_vx"], c["com_ax"]])
+    ref = MpcConstrained(**params)
+    busiest = np.argsort(c["active_constraints"][1:])[-12:] + 1  # the most constrained steps
+    for k in busiest:
+        qp = ref.qp(states[k - 1], previews["zmp_preview"][k],
+                    previews["support_min_preview"][k], previews["support_max_preview"][k])
+        solver = osqp.OSQP()
+        solver.setup(sparse.csc_matrix(qp.H), qp.f, sparse.csc_matrix(qp.G), qp.lower, qp.upper,
+                     eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000, verbose=False)
+        result = solver.solve(raise_error=False)
+        assert result.info.status == "solved"
+        assert abs(result.x[0] - c["com_jerk"][k]) < 1e-5, k
+
+
+def test_with_feedback_it_solves_from_the_measured_state() -> None:
+    previews = plan_previews(300, **FAST)
+    rng = np.random.default_rng(4)
+    measured = np.cumsum(rng.normal(size=(300, 3)) * [1e-4, 1e-3, 1e-2], axis=0)
+    c = run_constrained({"use_feedback": True}, previews, measured=measured)
+    ref = reference_run(MpcConstrained(use_feedback=True), previews, measured)
+    np.testing.assert_array_equal(c["qp_status"], ref["qp_status"])
+    np.testing.assert_allclose(c["com_x"], ref["com_x"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(c["com_jerk"], ref["com_jerk"], rtol=1e-7, atol=1e-7)
+
+
+def test_empty_support_bounds_are_reported_and_the_unconstrained_mpc_applied() -> None:
+    previews = plan_previews(300)
+    bad = slice(100, 120)  # 0.2 s in which the rear bound passes the front one
+    previews["support_min_preview"][bad, 40] = previews["support_max_preview"][bad, 40] + 0.01
+    c = run_constrained({}, previews)
+    free = run_com_generator("Mpc", {}, np.zeros(300), previews["zmp_preview"])
+    assert np.all(c["qp_status"][bad] == QP_INFEASIBLE)
+    assert np.all(c["qp_status"][:100] == QP_SOLVED) and np.all(c["qp_status"][120:] == QP_SOLVED)
+    # the fallback is the unconstrained jerk of the same state (nothing else was active here)
+    np.testing.assert_allclose(c["com_jerk"], free["com_jerk"], rtol=1e-9, atol=1e-9)
+    assert len(c["warnings"]) == 2, c["warnings"]  # once when it starts, once when it ends
+    assert "sample 41" in c["warnings"][0] and "t = 1.0000 s" in c["warnings"][0]
+    assert "after 20 fallback step(s)" in c["warnings"][1]
+
+
+def test_bounds_the_dynamics_cannot_meet_are_infeasible_and_fall_back() -> None:
+    """A jerk bound too small to move the ZMP onto the next sole in time: DAQP proves it."""
+    previews = plan_previews(400, **FAST)
+    c = run_constrained({"jerk_max": 0.5}, previews)
+    ref = reference_run(MpcConstrained(jerk_max=0.5), previews)
+    failed = c["qp_status"] != QP_SOLVED
+    assert failed.any() and np.all(c["qp_status"][failed] == QP_INFEASIBLE)
+    np.testing.assert_array_equal(c["qp_status"], ref["qp_status"])
+    assert np.all(c["active_constraints"][failed] == 0)
+    np.testing.assert_allclose(c["com_x"], ref["com_x"], rtol=0, atol=1e-9)
+    assert any("infeasible" in w for w in c["warnings"])
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_the_warm_start_changes_the_work_not_the_result(mode: int) -> None:
+    previews = plan_previews(STEPS, **FAST)
+    shifted = run_constrained({}, previews)
+    other = run_constrained({"warm_start": mode}, previews)
+    np.testing.assert_allclose(other["com_x"], shifted["com_x"], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(other["active_constraints"], shifted["active_constraints"])
+
+
+def test_a_restored_state_repeats_the_solves_bit_for_bit() -> None:
+    """The warm start is part of the FMU state; a state from an instance with other
+    parameters rebuilds the solver."""
+    previews = plan_previews(STEPS, **FAST)
+    first = {k: v[:70] for k, v in previews.items()}  # in the middle of active constraints
+    rest = {k: v[70:] for k, v in previews.items()}
+    with FmuInstance(fmu_file("MpcConstrained")) as a:
+        a.initialize({})
+        run_constrained({}, first, fmu=a)
+        saved, t_saved = a.fmu.serializeFMUstate(a.fmu.getFMUstate()), a.time
+        once = run_constrained({}, rest, fmu=a)
+        with FmuInstance(fmu_file("MpcConstrained")) as b:
+            b.initialize({"horizon": 20, "jerk_max": 5.0})
+            b.fmu.setFMUstate(b.fmu.deSerializeFMUstate(saved))
+            b.time = t_saved
+            again = run_constrained({}, rest, fmu=b)
+    assert once["active_constraints"].max() >= 2
+    for name in ("com_x", "com_jerk", "active_constraints", "qp_iterations"):
+        np.testing.assert_array_equal(again[name], once[name])
+
+
+def test_bad_parameters_are_refused_by_name() -> None:
+    from fmpy.fmi1 import FMICallException
+
+    with FmuInstance(fmu_file("MpcConstrained")) as f:
+        with pytest.raises(FMICallException):
+            f.initialize({"zmp_margin": -0.01})
+        assert any("zmp_margin" in e for e in f.errors()), f.errors()
+
+
+def test_the_planner_support_previews_match_its_own_bounds() -> None:
+    """The bounds the block is fed are the planner's support polygon, sample for sample."""
+    planner = GaitPlanner(**FAST)
+    previews = plan_previews(1, **FAST)
+    plan = planner.at(np.arange(1, 101) * T)
+    np.testing.assert_array_equal(previews["support_min_preview"][0], plan["support_min_x"])
+    np.testing.assert_array_equal(previews["support_max_preview"][0], plan["support_max_x"])
