@@ -46,6 +46,12 @@ def forward(cg: str) -> list[tuple[str, str, str, str]]:
     return wires
 
 
+def support() -> list[tuple[str, str, str, str]]:
+    """The planner's support-polygon previews into the constrained MPC."""
+    return [("gait", f"support_{side}_preview[{j}]", "com", f"support_{side}_preview[{j}]")
+            for side in ("min", "max") for j in range(1, 101)]
+
+
 def to_plant() -> list[tuple[str, str, str, str]]:
     """Commands, foot targets, stance and push into the plant."""
     wires = [("am", f"{s}_cmd", "plant", f"{s}_cmd") for s in ("com_x", "com_vx", "com_ax")]
@@ -72,6 +78,12 @@ SYSTEMS = {
                  {"gait": "GaitPlanner", "com": "Mpc", "am": "AngularMomentum", "push": "Push",
                   "plant": "NaoSagittal"},
                  forward("Mpc") + to_plant() + feedback("Mpc")),
+    "walk_mpc_constrained": (
+        "Closed loop with the constrained MPC (ZMP kept inside the support polygon, QP by DAQP) "
+        "as CoM generator",
+        {"gait": "GaitPlanner", "com": "MpcConstrained", "am": "AngularMomentum",
+         "push": "Push", "plant": "NaoSagittal"},
+        forward("Mpc") + support() + to_plant() + feedback("Mpc")),
     "walk_preview": ("Closed loop with Kajita's preview control as CoM generator",
                      {"gait": "GaitPlanner", "com": "PreviewControl", "am": "AngularMomentum",
                       "push": "Push", "plant": "NaoSagittal"},
