@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import hashlib
 import math
 import os
@@ -190,6 +191,7 @@ def daqp_sdist() -> Path:
     return path
 
 
+@functools.cache
 def daqp_files() -> dict[str, bytes]:
     """DAQP's C sources and headers (flat, as its includes expect) and its licence."""
     prefix = f"daqp-{DAQP_VERSION}/"

@@ -53,42 +53,48 @@ class MpcConstrained(Mpc):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0")
         self.Px, self.Pu = self.model.prediction_matrices(self.horizon)
-        self.H = self.Pu.T @ self.Pu + self.jerk_weight * np.eye(self.horizon)
-        self.Pu_inv = np.linalg.inv(self.Pu)  # U = Pu⁻¹ (Z − Px x)
+        n, T = self.horizon, self.sample_time
+        self.H = self.Pu.T @ self.Pu + self.jerk_weight * np.eye(n)
+        rows = [self.Pu]  # ZMP, then acceleration ẍ_{k+j} − ẍ_k, then jerk rows
+        if self.acc_max > 0:
+            rows.append(T * np.tril(np.ones((n, n))))
+        if self.jerk_max > 0:
+            rows.append(np.eye(n))
+        self.G = np.vstack(rows)
+        # the same QP in the ZMP coordinates Z: U = P (Z − Px x) with P = Pu⁻¹
+        self.Pu_inv = np.linalg.inv(self.Pu)
+        self.HZ = self.Pu_inv.T @ self.H @ self.Pu_inv
+        self.GZ = self.G @ self.Pu_inv
 
     def qp(self, x: np.ndarray, zmp_preview: np.ndarray, support_min: np.ndarray,
            support_max: np.ndarray) -> QP:
         """This step's QP from state x and the previews (m) over the horizon."""
-        n, T = self.horizon, self.sample_time
+        n = self.horizon
         free = self.Px @ x
-        rows = [self.Pu]
         lower = [support_min[:n] + self.zmp_margin - free]
         upper = [support_max[:n] - self.zmp_margin - free]
         if self.acc_max > 0:
-            rows.append(T * np.tril(np.ones((n, n))))
             lower.append(np.full(n, -self.acc_max - x[2]))
             upper.append(np.full(n, self.acc_max - x[2]))
         if self.jerk_max > 0:
-            rows.append(np.eye(n))
             lower.append(np.full(n, -self.jerk_max))
             upper.append(np.full(n, self.jerk_max))
-        return QP(self.H, self.Pu.T @ (free - zmp_preview[:n]), np.vstack(rows),
+        return QP(self.H, self.Pu.T @ (free - zmp_preview[:n]), self.G,
                   np.concatenate(lower), np.concatenate(upper), free)
 
     def solve(self, qp: QP) -> tuple[np.ndarray | None, int, int]:
         """(U or None, qp_status, number of active constraints) of one QP."""
         if np.any(qp.lower > qp.upper):
             return None, QP_INFEASIBLE, 0
-        # in the ZMP coordinates Z: U = P (Z − free) with P = Pu⁻¹
+        # in the ZMP coordinates Z (qp.G and qp.H are this block's G and H)
         P = self.Pu_inv
-        HZ = P.T @ qp.H @ P
         fZ = P.T @ (qp.f - qp.H @ P @ qp.free)
-        GZ, shift = qp.G @ P, qp.G @ P @ qp.free
+        shift = self.GZ @ qp.free
         # quadprog: min ½zᵀGz − aᵀz  s.t.  Cᵀz ≥ b, here both sides of every row
-        C = np.vstack([GZ, -GZ]).T
+        C = np.vstack([self.GZ, -self.GZ]).T
         b = np.concatenate([qp.lower + shift, -(qp.upper + shift)])
         try:
-            z, _, _, _, multipliers, _ = quadprog.solve_qp(HZ, -fZ, C, b)
+            z, _, _, _, multipliers, _ = quadprog.solve_qp(self.HZ, -fZ, C, b)
         except ValueError as e:
             status = QP_INFEASIBLE if "inconsistent" in str(e) else QP_FAILED
             return None, status, 0

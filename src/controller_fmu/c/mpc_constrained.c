@@ -23,6 +23,7 @@
 #include "utils.h" /* DAQP: daqp_update_ldp */
 #include "block.h"
 #include "cart_table.h"
+#include "linalg.h"
 #include "mpc_core.h"
 
 #define N_MAX MPC_N_MAX
@@ -98,13 +99,8 @@ static fmi2Status solver_setup(ModelInstance *m, const SolverKey *key) {
 
     solver_free(w);
     mpc_prediction_pu(N, key->T, key->h, w->A);
-    for (i = 0; i < N; i++)
-        for (j = 0; j < N; j++) {
-            double s = i == j ? key->alpha : 0.0;
-            size_t r;
-            for (r = i > j ? i : j; r < N; r++) s += w->A[r * N + i] * w->A[r * N + j];
-            w->H[i * N + j] = s;
-        }
+    mat_tmul(N, N, N, w->A, w->A, w->H); /* H = PuᵀPu + αI */
+    for (i = 0; i < N; i++) w->H[i * N + i] += key->alpha;
     if (key->with_acc) /* ẍ_{k+j} = ẍ_k + T·(u_k + … + u_{k+j-1}) */
         for (i = 0; i < N; i++)
             for (j = 0; j < N; j++) w->A[(N + i) * N + j] = j <= i ? key->T : 0.0;
