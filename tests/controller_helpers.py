@@ -23,29 +23,41 @@ def walking_previews(n: int, **plan: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(refs), np.array(previews)
 
 
+def step_through(fmu: FmuInstance, inputs: list[dict], names: tuple[str, ...] | list[str],
+                 measured: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Set each step's inputs (and the measured CoM state, if given) and step T; the named
+    outputs after each step."""
+    rows = []
+    for k, step_inputs in enumerate(inputs):
+        if measured is not None:
+            step_inputs = step_inputs | {"com_x_meas": measured[k, 0],
+                                         "com_vx_meas": measured[k, 1],
+                                         "com_ax_meas": measured[k, 2]}
+        fmu.set(step_inputs)
+        fmu.do_step(T)
+        rows.append([fmu.get(n) for n in names])
+    data = np.array(rows)
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
 def run_com_generator(name: str, parameters: dict, zmp_ref: np.ndarray, previews: np.ndarray,
                       measured: np.ndarray | None = None,
                       zmp_meas: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Step the Mpc or PreviewControl FMU over the sequences; outputs after each step."""
-    names = ["com_x", "com_vx", "com_ax", "com_jerk", "zmp"]
-    rows = []
+    inputs = []
+    for k in range(len(previews)):
+        step_inputs = dict(zip(PREVIEW, previews[k], strict=True))
+        if name == "PreviewControl":
+            step_inputs["zmp_ref"] = zmp_ref[k]
+            if zmp_meas is not None:
+                step_inputs["zmp_meas"] = zmp_meas[k]
+        inputs.append(step_inputs)
     with FmuInstance(fmu_file(name)) as fmu:
         fmu.initialize(parameters)
-        for k in range(len(previews)):
-            inputs = dict(zip(PREVIEW, previews[k], strict=True))
-            if name == "PreviewControl":
-                inputs["zmp_ref"] = zmp_ref[k]
-                if zmp_meas is not None:
-                    inputs["zmp_meas"] = zmp_meas[k]
-            if measured is not None:
-                inputs.update(com_x_meas=measured[k, 0], com_vx_meas=measured[k, 1],
-                              com_ax_meas=measured[k, 2])
-            fmu.set(inputs)
-            fmu.do_step(T)
-            rows.append([fmu.get(n) for n in names])
+        out = step_through(fmu, inputs, ["com_x", "com_vx", "com_ax", "com_jerk", "zmp"],
+                           measured)
         assert not fmu.errors(), fmu.errors()
-    data = np.array(rows)
-    return {n: data[:, i] for i, n in enumerate(names)}
+    return out
 
 
 SUPPORT_MIN = [f"support_min_preview[{j}]" for j in range(1, 101)]
@@ -67,26 +79,15 @@ def run_constrained(parameters: dict, previews: dict[str, np.ndarray],
                     fmu: FmuInstance | None = None) -> dict:
     """Step the MpcConstrained FMU over the previews (and measured states): each output after
     each step, and the warnings logged. Pass an initialized fmu to continue it instead."""
-    def steps(f: FmuInstance) -> dict[str, np.ndarray]:
-        rows = []
-        for k in range(len(previews["zmp_preview"])):
-            inputs = dict(zip(PREVIEW, previews["zmp_preview"][k], strict=True))
-            inputs |= dict(zip(SUPPORT_MIN, previews["support_min_preview"][k], strict=True))
-            inputs |= dict(zip(SUPPORT_MAX, previews["support_max_preview"][k], strict=True))
-            if measured is not None:
-                inputs.update(com_x_meas=measured[k, 0], com_vx_meas=measured[k, 1],
-                              com_ax_meas=measured[k, 2])
-            f.set(inputs)
-            f.do_step(T)
-            rows.append([f.get(n) for n in CONSTRAINED_OUTPUTS])
-        data = np.array(rows)
-        return {n: data[:, i] for i, n in enumerate(CONSTRAINED_OUTPUTS)}
-
+    inputs = [dict(zip(PREVIEW, previews["zmp_preview"][k], strict=True))
+              | dict(zip(SUPPORT_MIN, previews["support_min_preview"][k], strict=True))
+              | dict(zip(SUPPORT_MAX, previews["support_max_preview"][k], strict=True))
+              for k in range(len(previews["zmp_preview"]))]
     if fmu is not None:
-        return steps(fmu)
+        return step_through(fmu, inputs, CONSTRAINED_OUTPUTS, measured)
     with FmuInstance(fmu_file("MpcConstrained")) as f:
         f.initialize(parameters)
-        out = steps(f)
+        out = step_through(f, inputs, CONSTRAINED_OUTPUTS, measured)
         assert not f.errors(), f.errors()
         out["warnings"] = [m.text for m in f.log if m.status == "Warning"]
         return out
