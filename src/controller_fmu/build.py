@@ -100,10 +100,14 @@ class Block:
     daqp: bool = False  # compiles and links the DAQP QP solver
 
     @property
+    def files(self) -> list[str]:
+        """Our files in c/ that this block's FMU carries (without DAQP's)."""
+        return [*SHARED_SOURCES, self.source, *self.sources]
+
+    @property
     def c_files(self) -> list[str]:
-        """Our C sources of this block (without DAQP's)."""
-        return ["fmi2_glue.c", "linalg.c", "model_vars.c", self.source,
-                *(f for f in self.sources if f.endswith(".c"))]
+        """Our C sources of this block, with the generated variable table."""
+        return ["model_vars.c", *(f for f in self.files if f.endswith(".c"))]
 
     def by_name(self, name: str) -> Variable:
         """The variable called name (e.g. 'zmp_preview[3]')."""
@@ -364,7 +368,7 @@ def write_fmu_tree(block: Block, root: Path) -> None:
     sources.mkdir(parents=True)
     ET.ElementTree(model_description(block)).write(
         root / "modelDescription.xml", encoding="UTF-8", xml_declaration=True)
-    for name in (*SHARED_SOURCES, block.source, *block.sources):
+    for name in block.files:
         shutil.copy(C_DIR / name, sources / name)
     if block.daqp:
         licenses = root / "documentation" / "licenses"
