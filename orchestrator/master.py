@@ -668,8 +668,17 @@ class Master:
             if own:
                 self.close()
             self._finish(state, recording, output, loop_end)
-        data = np.array([tuple(r) for r in recording.rows], dtype=self._dtype())
-        return RunResult(data, state.reason, state.outcome, output, self.metadata)
+        return RunResult(self._table(recording.rows), state.reason, state.outcome, output,
+                         self.metadata)
+
+    def _table(self, rows: list[np.ndarray]) -> np.ndarray:
+        """Return the recorded rows as one structured array, a typed field per column."""
+        data = np.empty(len(rows), self._dtype())
+        if rows:
+            table = np.array(rows)
+            for j, name in enumerate(data.dtype.names):
+                data[name] = table[:, j]
+        return data
 
     def _begin(self, own: bool, overrides: dict[str, dict]) -> None:
         """Load the FMUs (own) or reset them, then initialize them; RunFault if that fails."""
