@@ -26,7 +26,7 @@ from fmpy.ssp.ssd import SystemStructureDescription, read_ssd, read_ssv
 
 from orchestrator.errors import HostileInput, SystemProblems
 from orchestrator.fmi3 import scalar_description
-from orchestrator.instance import Value, base_type
+from orchestrator.instance import Value, base_type, model_description
 from orchestrator.safety import check_fmu, check_xml, safe_extract
 
 __all__ = ["Component", "Connection", "Port", "System", "Value", "base_type", "load_system",
@@ -324,7 +324,11 @@ def _model_description(fmu: Path) -> tuple[ModelDescription | None, list[str]]:
     """Read a co-simulation FMU's model description; None and why, if it cannot be used."""
     try:
         check_fmu(fmu)  # an FMU is a zip: refuse a hostile one before FMPy reads it
-        md = scalar_description(read_model_description(str(fmu), validate=False))
+        try:  # validated, and cached for FmuInstance, which then does not parse it again
+            md = model_description(fmu)
+        except Exception:  # FmuInstance will report why it fails FMPy's validation
+            md = read_model_description(str(fmu), validate=False)
+        md = scalar_description(md)
     except HostileInput as e:
         return None, e.problems
     except Exception as e:
