@@ -92,13 +92,20 @@ def main() -> None:
     walk = FMUS / "walk_mpc.ssp"
     if walk.exists():
         walk_set = [ROOT / "ssp" / "parameters" / "walk.ssv"]
-        runs = [orchestrator.run(walk, stop_time=args.seconds, parameter_sets=walk_set)
-                for _ in range(5)]
+        runs, calls = [], []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            runs.append(orchestrator.run(walk, stop_time=args.seconds, parameter_sets=walk_set))
+            calls.append(time.perf_counter() - t0)
         assert all(r.completed for r in runs)
+        call = min(calls)
         whole = min(r.metadata["wall_time_s"] for r in runs)
         loop = min(r.metadata["stepping_wall_time_s"] for r in runs)
         direct = best_of(5, lambda: _timed(lambda: run_direct(args.seconds)))
-        rows += [("closed loop, orchestrator, whole run incl. loading (s)", whole),
+        rows += [("closed loop, the orchestrator.run call: read the .ssp, load, run, free (s)",
+                  call),
+                 ("real-time factor of that call (issue 20's target >= 150)", args.seconds / call),
+                 ("closed loop, orchestrator, whole run incl. loading (s)", whole),
                  ("closed loop, orchestrator, stepping only (s)", loop),
                  ("closed loop, direct Python loop (s)", direct),
                  ("ratio co-simulation (whole run) / direct (target <= 1.3)", whole / direct),
