@@ -2,18 +2,19 @@
 
     python -m benchmarks.bench_breakdown [--seconds 10] [--repeat 3]
 
-1. fmus/walk_mpc.ssp with walk.ssv runs through the orchestrator, plain (the stepping time,
-   best of --repeat), then once with each component's set inputs, doStep and get outputs
-   timed (perf_counter around the Master's own calls), and its recording (`_row`) timed;
-   the plant's inputs of every step are kept.
-2. Those inputs are replayed into the plant three ways, best of --repeat each: the plain
+1. fmus/walk_mpc.ssp with walk.ssv runs through the orchestrator, plain (the stepping time),
+   then once with each component's set inputs, doStep and get outputs timed (perf_counter
+   around the Master's own calls), and its recording (`_row`) timed; the plant's inputs of
+   every step are kept.
+2. Those inputs are replayed into the plant three ways: the plain
    NaoSagittal class with pymunk's cpSpaceStep timed (its substeps), the Python Adapter over
    plain memoryviews (what the C binary calls), and the built FMU through the same ctypes
    calls as the orchestrator. Differences split the plant into physics (pymunk), servo and
    sensor Python (model.step less pymunk), the adapter, and the C glue with its ctypes call.
 3. The orchestrator's own bookkeeping is the plain stepping time less every component's
    calls and the recording.
-Each timer costs about 0.1 us (measured and subtracted).
+Each timer costs about 0.1 us (measured and subtracted). Each of --repeat repetitions takes
+every measurement once, in turn (the machine's speed drifts); each figure is its best.
 """
 
 from __future__ import annotations
@@ -219,31 +220,35 @@ def main() -> None:
     args = parser.parse_args()
     steps = round(args.seconds / 0.01)
     tc = timer_cost()
-    whole, stepping = [], []
-    for _ in range(args.repeat):
+    # Every measurement once per repetition, in turn, so that each repetition meets the machine
+    # in one state (a shared machine's speed drifts over seconds); the best of each.
+    whole, stepping, other, runs, replays = [], [], [], [], []
+    inputs: list[dict] = []
+    values: dict = {}
+    for k in range(args.repeat):
         r = orchestrator.run(WALK, stop_time=args.seconds, parameter_sets=WALK_SET)
         whole.append(r.metadata["wall_time_s"])
         stepping.append(r.metadata["stepping_wall_time_s"])
+        if args.compare_plant:
+            other.append(orchestrator.run(WALK, stop_time=args.seconds, parameter_sets=WALK_SET,
+                                          replace={"plant": args.compare_plant}).metadata)
+        runs.append(instrumented_run(args.seconds))
+        if k == 0:
+            inputs, values = runs[0][2], runs[0][3]
+        replays.append((replay_class(inputs, values, False)[0], replay_class(inputs, values, True),
+                        replay_adapter(inputs, values), replay_fmu(inputs, values)))
     loop = min(stepping)
-    other = []
-    if args.compare_plant:
-        other = [orchestrator.run(WALK, stop_time=args.seconds, parameter_sets=WALK_SET,
-                                  replace={"plant": args.compare_plant}).metadata
-                 for _ in range(args.repeat)]
-    runs = [instrumented_run(args.seconds) for _ in range(args.repeat)]
     comps = {n: min(r[0][n] for r in runs) for n in runs[0][0]}
     recording = min(r[1] for r in runs)
-    inputs, values = runs[0][2], runs[0][3]
     # 3 timers per component and step, 1 per recorded row: subtract their cost
     n_calls = {n: 3 * (steps + 1) for n in comps}
     comps = {n: v - n_calls[n] * tc for n, v in comps.items()}
     recording -= (steps + 1) * tc
-    plain = min(replay_class(inputs, values, False)[0] for _ in range(args.repeat))
-    timed = [replay_class(inputs, values, True) for _ in range(args.repeat)]
-    substeps = timed[0][2]
-    physics = min(t[1] for t in timed) - substeps * tc
-    adapter = min(replay_adapter(inputs, values) for _ in range(args.repeat)) - steps * tc
-    fmu = min(replay_fmu(inputs, values) for _ in range(args.repeat)) - steps * tc
+    plain = min(r[0] for r in replays)
+    substeps = replays[0][1][2]
+    physics = min(r[1][1] for r in replays) - substeps * tc
+    adapter = min(r[2] for r in replays) - steps * tc
+    fmu = min(r[3] for r in replays) - steps * tc
     plant = comps.pop("plant")
     per = 1e6 / steps
     total = loop * per
