@@ -698,29 +698,43 @@ class Master:
                   interrupted: list[int]) -> None:
         """Take the communication steps from start to stop, recording each.
 
-        Ends `state` when the stop_on output turns true or the stop time is reached.
+        Ends `state` when the stop_on output turns true or the stop time is reached. The
+        loop moves each component's values with the FMI functions `_bind` bound, in line (a
+        function call per move or component costs about as much as the FMI call it makes).
         """
-        slots = self._slots
         gauss_seidel = self.algorithm == "gauss-seidel"
-        set_inputs, do_step, get_outputs = self._set_inputs, self._do_step, self._get_outputs
-        for k in range(self.n_steps):
-            t = state.t = self.start_time + k * self.step
-            h = min(self.step, self.stop_time - t)
-            for slot in slots:
-                set_inputs(slot)
-                do_step(slot, t, h)
+        plan = [(slot, slot.moves_in, slot.do_step, slot.handle, slot.moves_out)
+                for slot in self._slots]
+        n, start, step, stop = self.n_steps, self.start_time, self.step, self.stop_time
+        non_finite, row, add = self._non_finite, self._row, recording.add
+        for k in range(n):
+            t = state.t = start + k * step
+            h = min(step, stop - t)
+            for slot, moves_in, do_step, handle, moves_out in plan:
+                for call, vr, count, buffer, copy in moves_in:
+                    if copy is not None:
+                        copy()
+                    if call(handle, vr, count, buffer) > fmi2Warning:
+                        raise _call_failed(slot, call)
+                status = do_step(handle, t, h, fmi2True)
+                if status > fmi2Warning:
+                    raise _step_failed(slot, status, t)
                 if gauss_seidel:
-                    get_outputs(slot)
+                    for call, vr, count, buffer, copy in moves_out:
+                        if call(handle, vr, count, buffer) > fmi2Warning:
+                            raise _call_failed(slot, call)
+                        if copy is not None:
+                            copy()
             if not gauss_seidel:
-                for slot in slots:
-                    get_outputs(slot)
+                for slot in self._slots:
+                    self._get_outputs(slot)
                 self._pass_on()
-            t = state.t = t + h if k < self.n_steps - 1 else self.stop_time
-            bad = self._non_finite()
+            t = state.t = t + h if k < n - 1 else stop
+            bad = non_finite()
             if bad:
                 raise RunFault(f"output {bad} became non-finite at t = {t:.6g} s")
             state.stepped += 1
-            recording.add(self._row(t))
+            add(row(t))
             if bar is not None and state.stepped % 100 == 0:
                 bar.update(100)
             if interrupted:
@@ -751,15 +765,6 @@ class Master:
             except OSError as e:
                 state.reason = self.metadata["stop_reason"] = (
                     f"{state.reason}; the sidecar {sidecar} could not be written: {e}")
-
-    @staticmethod
-    def _do_step(slot: _Slot, t: float, h: float) -> None:
-        status = slot.do_step(slot.handle, t, h, fmi2True)
-        if status > fmi2Warning:
-            name = STATUS_NAMES.get(status, str(status)).lower()
-            logged = "; ".join(slot.instance.errors()[-3:])
-            raise RunFault(f"component {slot.name}: fmi2DoStep returned {name} at t = {t:.6g} s"
-                         + (f": {logged}" if logged else ""))
 
     def _non_finite(self) -> str | None:
         real = self.values["Real"]
@@ -809,6 +814,14 @@ class Master:
             "wall_time_s": wall,
             "stepping_wall_time_s": stepping,
         }
+
+
+def _step_failed(slot: _Slot, status: int, t: float) -> RunFault:
+    """Make the fault of a doStep at t (s) that returned status, worse than fmi2Warning."""
+    name = STATUS_NAMES.get(status, str(status)).lower()
+    logged = "; ".join(slot.instance.errors()[-3:])
+    return RunFault(f"component {slot.name}: fmi2DoStep returned {name} at t = {t:.6g} s"
+                    + (f": {logged}" if logged else ""))
 
 
 def _call_failed(slot: _Slot, call: Callable) -> RunFault:
