@@ -3,9 +3,9 @@
     python -m benchmarks.bench_breakdown [--seconds 10] [--repeat 3]
 
 1. fmus/walk_mpc.ssp with walk.ssv runs through the orchestrator, plain (the stepping time),
-   then once with each component's set inputs, doStep and get outputs timed (perf_counter
-   around the Master's own calls), and its recording (`_row`) timed; the plant's inputs of
-   every step are kept.
+   then once with each FMI call of each component timed (perf_counter around the Master's
+   bound FMI functions: set inputs, doStep, get outputs), and its recording (`_row`) timed;
+   the plant's inputs of every step are kept.
 2. Those inputs are replayed into the plant three ways: the plain
    NaoSagittal class with pymunk's cpSpaceStep timed (its substeps), the Python Adapter over
    plain memoryviews (what the C binary calls), and the built FMU through the same ctypes
@@ -48,56 +48,63 @@ def timer_cost(n: int = 100_000) -> float:
     return (clock() - t0) / n
 
 
-def instrumented_run(seconds: float) -> tuple[dict[str, float], float, list[dict], dict]:
-    """One orchestrated run with every component call timed: ({component: s}, recording s,
-    the plant's inputs per step, the plant's parameters)."""
+def instrumented_run(seconds: float) -> tuple[dict[str, float], dict[str, int], float,
+                                               list[dict], dict]:
+    """One orchestrated run with every FMI call of every component timed: ({component: s},
+    {component: calls timed}, recording s, the plant's inputs per step, the plant's
+    parameters). The Master's bound FMI functions are wrapped after `open`."""
     spent: dict[str, float] = {}
+    calls: dict[str, int] = {}
     record = [0.0]
     plant_inputs: list[dict] = []
     M = master_mod.Master
-    orig = (M._set_inputs, M._do_step, M._get_outputs, M._row)
-    stepping = [False]
+    orig_row = M._row
 
-    def set_inputs(slot: Any) -> None:
-        t0 = clock()
-        orig[0](slot)
-        spent[slot.name] = spent.get(slot.name, 0.0) + clock() - t0
-        if slot.name == "plant" and stepping[0]:
-            plant_inputs.append({p.name: v.item() for g in slot.inputs.values()
-                                 for p, v in zip(g.ports, g.view, strict=True)})
-
-    def do_step(slot: Any, t: float, h: float) -> None:
-        stepping[0] = True
-        t0 = clock()
-        orig[1](slot, t, h)
-        spent[slot.name] += clock() - t0
-
-    def get_outputs(slot: Any) -> None:
-        t0 = clock()
-        orig[2](slot)
-        spent[slot.name] += clock() - t0
+    def timed(name: str, fn: Any) -> Any:
+        def call(*args: Any) -> int:
+            t0 = clock()
+            status = fn(*args)
+            spent[name] += clock() - t0
+            calls[name] += 1
+            return status
+        call.__name__ = getattr(fn, "__name__", "call")
+        return call
 
     def row(self: Any, t: float) -> np.ndarray:
         t0 = clock()
-        r = orig[3](self, t)
+        r = orig_row(self, t)
         record[0] += clock() - t0
         return r
 
-    M._set_inputs, M._do_step, M._get_outputs = (staticmethod(set_inputs),
-                                                 staticmethod(do_step),
-                                                 staticmethod(get_outputs))
     M._row = row
     try:
         with load_system(WALK, WALK_SET) as system:
             params = dict(system.components["plant"].parameters)
             m = M(system, 0.0, seconds, 0.01)
-            m.run()
+            m.open()
+            try:
+                for slot in m._slots:
+                    spent[slot.name], calls[slot.name] = 0.0, 0
+                    slot.moves_in = [(timed(slot.name, c), *rest) for c, *rest in slot.moves_in]
+                    slot.moves_out = [(timed(slot.name, c), *rest)
+                                      for c, *rest in slot.moves_out]
+                    step = timed(slot.name, slot.do_step)
+                    if slot.name == "plant":  # keep the inputs each doStep is made with
+                        groups = list(slot.inputs.values())
+
+                        def do_step(*args: Any, _step: Any = step, _groups: list = groups) -> int:
+                            plant_inputs.append({p.name: v.item() for g in _groups
+                                                 for p, v in zip(g.ports, g.view, strict=True)})
+                            return _step(*args)
+                        slot.do_step = do_step
+                    else:
+                        slot.do_step = step
+                m.run()
+            finally:
+                m.close()
     finally:
-        M._set_inputs, M._do_step, M._get_outputs = (staticmethod(orig[0]),
-                                                     staticmethod(orig[1]),
-                                                     staticmethod(orig[2]))
-        M._row = orig[3]
-    return spent, record[0], plant_inputs, params
+        M._row = orig_row
+    return spent, calls, record[0], plant_inputs, params
 
 
 class _TimedLib:
@@ -234,15 +241,14 @@ def main() -> None:
                                           replace={"plant": args.compare_plant}).metadata)
         runs.append(instrumented_run(args.seconds))
         if k == 0:
-            inputs, values = runs[0][2], runs[0][3]
+            inputs, values = runs[0][3], runs[0][4]
         replays.append((replay_class(inputs, values, False)[0], replay_class(inputs, values, True),
                         replay_adapter(inputs, values), replay_fmu(inputs, values)))
     loop = min(stepping)
     comps = {n: min(r[0][n] for r in runs) for n in runs[0][0]}
-    recording = min(r[1] for r in runs)
-    # 3 timers per component and step, 1 per recorded row: subtract their cost
-    n_calls = {n: 3 * (steps + 1) for n in comps}
-    comps = {n: v - n_calls[n] * tc for n, v in comps.items()}
+    recording = min(r[2] for r in runs)
+    # a timer per FMI call and per recorded row: subtract their cost
+    comps = {n: v - runs[0][1][n] * tc for n, v in comps.items()}
     recording -= (steps + 1) * tc
     plain = min(r[0] for r in replays)
     substeps = replays[0][1][2]
@@ -252,7 +258,8 @@ def main() -> None:
     plant = comps.pop("plant")
     per = 1e6 / steps
     total = loop * per
-    rows: list[tuple[str, float]] = [(f"controller {n}: set + doStep + get", v * per)
+    rows: list[tuple[str, float]] = [(f"controller {n}: its FMI calls (set, doStep, get)",
+                                      v * per)
                                      for n, v in comps.items()]
     plant_rows = [("plant: physics (pymunk cpSpaceStep)", physics * per),
                   ("plant: servo, ankle and sensor Python (model.step less pymunk)",
@@ -271,7 +278,7 @@ def main() -> None:
     for name, v in rows:
         print(f"{name:{width}s}  {v:7.2f}  {100 * v / total:5.1f} %")
     print(f"{'sum = stepping time of the plain run':{width}s}  {total:7.2f}  100.0 %")
-    print(f"plant in the loop (set + doStep + get) {plant * per:.2f} us/step against "
+    print(f"plant in the loop (its FMI calls) {plant * per:.2f} us/step against "
           f"{fmu * per:.2f} replayed")
     print(f"plant Python around pymunk per substep: {(plain - physics) / substeps * 1e6:.2f} us"
           f" (model), {(adapter - physics) / substeps * 1e6:.2f} us (model + adapter); pymunk "

@@ -49,7 +49,9 @@ def trivial_system(folder: Path, n_am: int = 4) -> Path:
 
 def hand_loop(n_am: int, steps: int) -> float:
     """The same FMI calls as the orchestrator makes on the trivial system, written by hand:
-    per AM block one setReal of its wired input, doStep, getReal of its 4 outputs."""
+    per AM block one setReal of its wired input, doStep, getReal of its 4 outputs; each FMI
+    function called as the orchestrator calls it (FMPy's loaded C function, no Python wrapper)
+    and its status checked."""
     push = FmuInstance(FMUS / "Push.fmu", "push")
     ams = [FmuInstance(FMUS / "AngularMomentum.fmu", f"am{i}") for i in range(n_am)]
     try:
@@ -62,16 +64,19 @@ def hand_loop(n_am: int, steps: int) -> float:
         buf_out = (ctypes.c_double * 4)()
         buf_in = (ctypes.c_double * 1)()
         buf_p = (ctypes.c_double * 1)()
+        p_dll, p = push.fmu.dll, push.fmu.component
+        blocks = [(am.fmu.dll.fmi2SetReal, am.fmu.dll.fmi2DoStep, am.fmu.dll.fmi2GetReal,
+                   am.fmu.component) for am in ams]
         t0 = time.perf_counter()
         for k in range(steps):
             t = k * 0.01
-            push.fmu.fmi2DoStep(push.fmu.component, t, 0.01, 1)
-            push.fmu.fmi2GetReal(push.fmu.component, pf, 1, buf_p)
-            for j, am in enumerate(ams):
-                if j:
-                    am.fmu.fmi2SetReal(am.fmu.component, in_vr, 1, buf_in)
-                am.fmu.fmi2DoStep(am.fmu.component, t, 0.01, 1)
-                am.fmu.fmi2GetReal(am.fmu.component, out_vr, 4, buf_out)
+            if p_dll.fmi2DoStep(p, t, 0.01, 1) or p_dll.fmi2GetReal(p, pf, 1, buf_p):
+                raise RuntimeError("push failed")
+            for j, (set_real, do_step, get_real, c) in enumerate(blocks):
+                if j and set_real(c, in_vr, 1, buf_in):
+                    raise RuntimeError("setReal failed")
+                if do_step(c, t, 0.01, 1) or get_real(c, out_vr, 4, buf_out):
+                    raise RuntimeError("am failed")
                 buf_in[0] = buf_out[0]
         return (time.perf_counter() - t0) / steps
     finally:
@@ -116,9 +121,12 @@ def main() -> None:
         ssd = trivial_system(Path(tmp))
         sets = {f"am{i}.enabled": False for i in range(1, 5)}
 
-        runs = [orchestrator.run(ssd, stop_time=args.seconds, set=sets) for _ in range(5)]
-        orch = min(r.metadata["stepping_wall_time_s"] for r in runs) / steps
-    hand = best_of(5, lambda: hand_loop(4, steps))
+        orchs, hands = [], []
+        for _ in range(7):  # in turn, so that both meet the shared machine in the same state
+            run = orchestrator.run(ssd, stop_time=args.seconds, set=sets)
+            orchs.append(run.metadata["stepping_wall_time_s"] / steps)
+            hands.append(hand_loop(4, steps))
+        orch, hand = min(orchs), min(hands)
     rows += [("trivial system, orchestrator per step (us)", 1e6 * orch),
              ("trivial system, hand-written FMI loop per step (us)", 1e6 * hand),
              ("orchestrator's own cost per step (us)", 1e6 * (orch - hand)),
