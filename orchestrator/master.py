@@ -699,8 +699,9 @@ class Master:
         """Take the communication steps from start to stop, recording each.
 
         Ends `state` when the stop_on output turns true or the stop time is reached. The
-        loop moves each component's values with the FMI functions `_bind` bound, in line (a
-        function call per move or component costs about as much as the FMI call it makes).
+        loop moves each component's values with the FMI functions `_bind` bound, in line:
+        the moves of `_set_inputs` and `_get_outputs` without their Python calls, which
+        cost the trivial system a fifth of its instructions (docs/performance.md).
         """
         gauss_seidel = self.algorithm == "gauss-seidel"
         plan = [(slot, slot.moves_in, slot.do_step, slot.handle, slot.moves_out)
