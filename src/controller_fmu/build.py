@@ -236,8 +236,10 @@ def daqp_sdist() -> Path:
             raise RuntimeError(f"NAO_COSIM_DAQP_SDIST={given}: no such file")
         path.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+            # `--no-binary daqp`, not `:all:`: the latter builds daqp's build requirements
+            # (Cython) from source too, minutes on a fresh machine, for the same sdist
             cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps",
-                   "--no-binary", ":all:", f"daqp=={DAQP_VERSION}",
+                   "--no-binary", "daqp", f"daqp=={DAQP_VERSION}",
                    "--dest", tmp]
             done = subprocess.run(cmd, capture_output=True, text=True)
             got = Path(tmp) / name
