@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 FMU_SOURCES := $(wildcard src/controller_fmu/*.py src/controller_fmu/c/* src/controller_fmu/blocks/*) \
                $(wildcard src/plant_fmu/*.py src/plant_fmu/*.txt src/plant_fmu/c/*) $(wildcard ssp/*.ssd)
 
-.PHONY: setup fmus run test lint clean
+.PHONY: setup fmus run test check lint clean
 
 setup: $(STAMP) fmus
 
@@ -28,9 +28,17 @@ fmus/.built: $(STAMP) $(FMU_SOURCES)
 run: setup
 	$(PY) -m orchestrator scenario all --output-dir out --animate
 
+# the whole suite on every core (pytest-xdist); `check` is its fast tier, without the tests
+# marked slow or valgrind (pyproject.toml)
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+
 test: setup
 	$(PY) -m ruff check src orchestrator ssp tests benchmarks
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(JOBS) --dist worksteal
+
+check: setup
+	$(PY) -m ruff check src orchestrator ssp tests benchmarks
+	$(PY) -m pytest -n $(JOBS) --dist worksteal -m "not slow and not valgrind"
 
 lint: $(STAMP)
 	$(PY) -m ruff check src orchestrator ssp tests benchmarks

@@ -130,6 +130,7 @@ def test_ctrl_c_keeps_the_results_and_leaves_nothing_behind(
     assert list(tmp.iterdir()) == []  # every extraction folder removed
 
 
+@pytest.mark.slow
 def test_a_dying_worker_loses_only_its_case(tmp_path: Path) -> None:
     from orchestrator.sweep import Sweep, spec_for, start_client
     from tests.crash_task import crash_on_two

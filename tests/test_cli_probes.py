@@ -17,7 +17,6 @@ import sys
 import termios
 import time
 import tomllib
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -186,18 +185,28 @@ def test_5_sigterm_while_loading_leaves_nothing(tmp_path: Path) -> None:
 
 # 6 ------------------------------------------------------------------------------------------
 
+PEAK_OF_ONE_CALL = """
+import sys, tracemalloc
+from orchestrator.__main__ import main
+tracemalloc.start()
+base = tracemalloc.get_traced_memory()[0]
+code = main(sys.argv[1:])
+print("peak", code, tracemalloc.get_traced_memory()[1] - base)
+"""
+
+
 def _peak_bytes(argv: list[str]) -> int:
-    """Peak Python-traced memory (bytes, numpy buffers included) of one CLI call."""
-    tracemalloc.start()
-    try:
-        tracemalloc.reset_peak()
-        base = tracemalloc.get_traced_memory()[0]
-        assert cli(argv) == 0
-        return tracemalloc.get_traced_memory()[1] - base
-    finally:
-        tracemalloc.stop()
+    """Peak Python-traced memory (bytes, numpy buffers included) of one CLI call, in a fresh
+    interpreter: in the test process every earlier test's objects would slow the traced run
+    (and its collections) several times over."""
+    done = subprocess.run([sys.executable, "-c", PEAK_OF_ONE_CALL, *argv], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+    lines = [line.split() for line in done.stdout.splitlines() if line.startswith("peak ")]
+    assert done.returncode == 0 and lines and lines[-1][1] == "0", done.stderr[-3000:]
+    return int(lines[-1][2])
 
 
+@pytest.mark.slow
 def test_6_a_long_run_streams_its_rows_and_memory_stays_flat(tmp_path: Path) -> None:
     """30 000 steps more must not cost memory: kept in memory, each row of the controllers'
     ~136 outputs is over 1 kB (30 MB, and as much again for the returned array)."""
@@ -243,6 +252,7 @@ def _stderr_on_a_terminal(argv: list[str], tmp: Path) -> str:
     return b"".join(chunks).decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_6_a_long_run_shows_progress_on_a_terminal(tmp_path: Path) -> None:
     argv = ["run", str(WALK), "--stop-time", "150", "--output", str(tmp_path / "r.csv")]
     shown = _stderr_on_a_terminal(argv, tmp_path)

@@ -20,6 +20,8 @@ from controller_fmu.build import block_from_spec, build_fmu, load_block
 from orchestrator.instance import FmuInstance
 from tests.controller_helpers import GENERATOR_OUTPUTS, T, step_through
 
+pytestmark = pytest.mark.slow  # four FMU builds
+
 N = 37  # another preview length than shared.toml's
 assert N != spec.PREVIEW_LENGTH
 STEPS = 250

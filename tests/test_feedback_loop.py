@@ -186,6 +186,7 @@ def ceiling(duration: float, margin: float = 0.0) -> float:
 
 @pytest.mark.skipif(not _plant_has_stance_mode(),
                     reason="needs the plant's stance_mode = cop (issue 12)")
+@pytest.mark.slow
 def test_constrained_anchored_capacity_on_the_cop_limited_stance() -> None:
     """The issue's capacity targets: MpcConstrained anchored survives ≥ 90 % of the 0.1 s
     ceiling and ≥ 2× Mpc anchored, and ≥ 88 % of the 1 s ceiling with a 1 mm margin."""

@@ -25,8 +25,10 @@ CAUSALITY_LETTER = {"parameter": "p", "calculatedParameter": "c", "input": "i", 
 TYPE_GROUP = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}
 VALGRIND = ["valgrind", "--error-exitcode=99", "--leak-check=full",
             "--errors-for-leak-kinds=definite", "-q"]
-# random operations per FMU under valgrind; Mpc re-derives its gains often, O(N^3) each time
-VALGRIND_OPS = {"Mpc": 3000}
+# random operations per FMU under valgrind; Mpc re-derives its gains often, O(N^3) each time,
+# and MpcConstrained solves a QP per step: 1500 still take it through > 100 initializations,
+# > 50 steps and > 5 restored states (26 s for 1000 under valgrind at load 8)
+VALGRIND_OPS = {"Mpc": 3000, "MpcConstrained": 1500}
 VALGRIND_DEFAULT_OPS = 10000
 NATIVE_OPS = 5000
 NATIVE_SEEDS = (1, 2, 3, 4, 5)
@@ -94,6 +96,7 @@ def assert_clean(result: subprocess.CompletedProcess, summary: dict[str, str]) -
     assert int(summary["restores"]) > 0, report
 
 
+@pytest.mark.valgrind
 @pytest.mark.parametrize("name", BLOCKS)
 def test_abuse_under_valgrind_finds_no_error(name: str, harness: Path, tmp_path: Path) -> None:
     if shutil.which("valgrind") is None:
@@ -211,6 +214,7 @@ def assert_clean3(result: subprocess.CompletedProcess, ops: int) -> None:
 
 
 @pytest.mark.parametrize("name", BLOCKS)
+@pytest.mark.valgrind
 def test_fmi3_abuse_under_valgrind_finds_no_error(name: str, harness3: Path,
                                                   tmp_path: Path) -> None:
     if shutil.which("valgrind") is None:

@@ -75,6 +75,7 @@ def test_reference_defaults_match_the_fmu_start_values(name: str) -> None:
     assert compared == len(starts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BLOCKS)
 def test_sources_rebuild_the_binary(name: str, tmp_path: object) -> None:
     """The FMU carries everything another tool needs to compile it."""

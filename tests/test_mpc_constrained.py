@@ -61,6 +61,7 @@ def test_with_no_active_constraint_it_is_the_unconstrained_mpc() -> None:
     np.testing.assert_allclose(c["com_jerk"], free["com_jerk"], rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_on_a_fast_plan_the_zmp_stays_inside_where_the_unconstrained_mpc_leaves() -> None:
     previews = plan_previews(STEPS, **FAST)
     # output k is the model state at t_{k+1}; its bounds are the first preview sample at t_k
@@ -78,6 +79,7 @@ def test_on_a_fast_plan_the_zmp_stays_inside_where_the_unconstrained_mpc_leaves(
     np.testing.assert_array_equal(c["active_constraints"], ref["active_constraints"])
 
 
+@pytest.mark.slow
 def test_the_margin_and_an_acceleration_bound_hold() -> None:
     previews = plan_previews(STEPS, **FAST)
     lo, hi = previews["support_min_preview"][:, 0], previews["support_max_preview"][:, 0]
@@ -124,6 +126,7 @@ def test_with_jerk_and_acceleration_bounds_each_solve_is_the_osqp_optimum() -> N
         assert abs(result.x[0] - c["com_jerk"][k]) < 1e-5, k
 
 
+@pytest.mark.slow
 def test_with_feedback_it_solves_from_the_measured_state() -> None:
     previews = plan_previews(300, **FAST)
     rng = np.random.default_rng(4)
@@ -165,6 +168,7 @@ def test_empty_support_bounds_are_reported_and_the_unconstrained_mpc_applied() -
     assert "after 20 fallback step(s)" in c["warnings"][1]
 
 
+@pytest.mark.slow
 def test_bounds_the_dynamics_cannot_meet_are_infeasible_and_fall_back() -> None:
     """A jerk bound too small to move the ZMP onto the next sole in time: DAQP proves it."""
     previews = plan_previews(400, **FAST)

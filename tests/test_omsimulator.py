@@ -56,6 +56,7 @@ def assert_agree(theirs: dict[str, np.ndarray], system: str) -> None:
     assert worst[0] <= TOLERANCE, f"{system}: {worst[1]} differs by {worst[0]:.3g}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_omsimulator_command_line_runs_the_system_from_a_clean_environment(
         oms: Path, system: str, tmp_path: Path) -> None:
@@ -71,6 +72,7 @@ def test_omsimulator_command_line_runs_the_system_from_a_clean_environment(
     assert_agree(read_oms(result), system)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_omsimulator_python_api_runs_the_system(oms: Path, system: str, tmp_path: Path) -> None:
     result = tmp_path / "result.csv"

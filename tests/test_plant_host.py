@@ -75,6 +75,7 @@ LOAD_AND_EXIT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_a_python_host_loads_it_40_times_and_exits_cleanly_60_times(unzipped: Path) -> None:
     def run(_: int) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, "-c", LOAD_AND_EXIT, str(unzipped)],
@@ -120,6 +121,7 @@ MANY_CYCLES = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_1000_instantiate_free_cycles_keep_memory_and_references_flat(unzipped: Path) -> None:
     result = subprocess.run([sys.executable, "-c", MANY_CYCLES, str(unzipped)],
                             capture_output=True, text=True, timeout=600)
@@ -188,6 +190,7 @@ CPYTHON_311_UNINITIALISED = ("Conditional jump or move depends on uninitialised 
                              "Use of uninitialised value of size")
 
 
+@pytest.mark.valgrind
 def test_valgrind_finds_no_error_of_ours_in_a_c_host_from_load_to_exit(
         host: Path, unzipped: Path) -> None:
     if shutil.which("valgrind") is None:

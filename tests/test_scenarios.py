@@ -36,6 +36,7 @@ def test_each_scenario_runs_short_and_writes_its_files(name: str, tmp_path: Path
         assert (folder / f).stat().st_size > 0, f
 
 
+@pytest.mark.slow
 def test_fig6_falls_and_fig7_does_not_at_the_measured_push(tmp_path: Path) -> None:
     """The push halfway between the capacities bisected without and with the loop."""
     metrics = run_trials(["fig6", "fig7"], tmp_path)
