@@ -1,8 +1,10 @@
-"""Command line: python -m orchestrator run|scenario|sweep|animate|diagram|pack ...
+"""Command line: python -m orchestrator run|scenario|sweep|animate|diagram|pack|info ...
 
-Exit codes: 0 done, 1 the run stopped early (a component failed, the disk is full; the
-results so far are on disk), 2 bad input (one line per problem, naming file, component and
-variable), 130 Ctrl-C, 143 SIGTERM (both keep the results so far).
+Exit codes (EXIT_CODES; docs/orchestrator.md has the same table, a test holds them equal):
+0 done, 1 the run failed or stopped early or its results could not be written (a component
+failed, the disk is full; what was written is kept), 2 bad input (one line per problem,
+naming file, component and variable; nothing run, nothing written), 130 Ctrl-C, 143 SIGTERM
+(both keep the results so far).
 """
 
 from __future__ import annotations
@@ -14,9 +16,19 @@ import threading
 from pathlib import Path
 from types import FrameType
 
-from orchestrator.errors import SystemProblems, Terminated
-from orchestrator.master import ALGORITHMS
-from orchestrator.system import load_system
+from orchestrator.errors import SystemProblems, Terminated, WriteFailed
+
+EXIT_CODES = {
+    0: "done (a run reached its stop time or its stop_on output)",
+    1: "the run failed or stopped early, or its results could not be written (a component "
+       "failed, a value became non-finite, the disk is full); what was written is kept",
+    2: "bad input: one line per problem, naming file, component and variable; nothing ran",
+    130: "interrupted (Ctrl-C); the results written so far are kept",
+    143: "terminated (SIGTERM); the results written so far are kept",
+}
+"""What each exit status of `python -m orchestrator` means."""
+
+EPILOG = "exit codes:\n" + "\n".join(f"  {k:>3}  {v}" for k, v in EXIT_CODES.items())
 
 
 def _pairs(items: list[str], flag: str, dotted: bool, expected: str) -> dict[str, str]:
@@ -42,10 +54,18 @@ def _replacements(items: list[str]) -> dict[str, str]:
     return _pairs(items, "--replace", False, "component=path/to.fmu")
 
 
+def _inputs(args: argparse.Namespace) -> list[tuple[str, Path | None]]:
+    """The files a run or sweep reads, each with what it is (for `output_problems`)."""
+    return [("the system", args.system),
+            *[("--parameter-set", Path(p)) for p in args.parameter_set],
+            *[("--replace", Path(v.partition("=")[2])) for v in getattr(args, "replace", [])]]
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from orchestrator import load_system
     from orchestrator.master import Master
-    from orchestrator.plot import plot_results
+    from orchestrator.paths import output_problems
+    from orchestrator.plot import plot_problems, plot_results
 
     with load_system(args.system, args.parameter_set, _assignments(args.set, "--set"),
                      _replacements(args.replace)) as system:
@@ -53,10 +73,29 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"warning: {w}", file=sys.stderr)
         master = Master(system, args.start_time, args.stop_time, args.step, args.master,
                         args.record or None, args.allow_short_last_step)
+        # everything that can be checked is checked before the first step
+        sidecar = args.output.with_suffix(".json") if args.output else None
+        problems = output_problems(
+            [("--output", args.output), ("its sidecar", sidecar), ("--plot", args.plot),
+             ("--animate", args.animate)],
+            _inputs(args) + [(f"the FMU of component {c.name}", c.fmu)
+                             for c in system.components.values() if system.workdir is None])
+        if args.plot:
+            problems += plot_problems(args.plot, args.plot_variables, master.columns)
+        elif args.plot_variables:
+            problems.append("--plot-variable: only with --plot")
         if args.animate:
             from orchestrator.animate import check_columns
+            from orchestrator.animate import output_problems as animation_problems
 
-            check_columns(master.columns, str(args.system))
+            problems += animation_problems(args.animate, speed=args.speed,
+                                           span=master.stop_time - master.start_time)
+            try:
+                check_columns(master.columns, str(args.system))
+            except SystemProblems as e:
+                problems += e.problems
+        if problems:
+            raise SystemProblems(problems)
         # with an output file the rows go to disk only (memory stays flat), unless plotted or
         # animated
         keep = args.output is None or args.plot is not None or args.animate is not None
@@ -65,13 +104,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     if meta["last_time"] is not None:
         print(f"{result.stop_reason}: {meta['steps']} steps to t = {meta['last_time']:g} s "
               f"in {meta['wall_time_s']:.2f} s",
-              file=sys.stdout if result.completed else sys.stderr)
+              file=sys.stdout if result.ok else sys.stderr)
     else:
         print(f"error: {result.stop_reason}", file=sys.stderr)
     if args.output:
-        sidecar = Path(args.output).with_suffix(".json")
-        print(f"wrote {args.output}" + (f" and {sidecar}" if sidecar.exists() else ""))
-    if args.plot:
+        written = [p for p in (args.output, sidecar) if p.exists()]
+        print(f"wrote {' and '.join(map(str, written))}" if written else
+              f"error: {args.output}: nothing was written", file=sys.stdout if written
+              else sys.stderr)
+    elif not (args.plot or args.animate):
+        print("the results were not kept: give --output results.csv to keep them")
+    if args.plot and len(result.data):
         plot_results(result.data, args.plot, args.plot_variables or None)
         print(f"wrote {args.plot}")
     if args.animate and len(result.data):
@@ -97,10 +140,22 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from orchestrator import sweep as sw
     from orchestrator.bisection import check_tolerance
+    from orchestrator.paths import output_problems
+    from orchestrator.system import load_system, parse_value
 
     problems = []
     if args.workers is not None and args.workers < 1:
         problems.append(f"--workers {args.workers}: must be at least 1")
+    if args.workers is not None and args.scheduler:
+        problems.append(f"--workers {args.workers} with --scheduler {args.scheduler}: the "
+                        "scheduler's cluster has its own workers; give one or the other")
+    sidecar = args.output.with_suffix(".json") if args.output else None
+    problems += output_problems([("--output", args.output), ("its sidecar", sidecar),
+                                 ("--plot", args.plot)], _inputs(args))
+    if args.plot:
+        from orchestrator.plot import plot_problems
+
+        problems += plot_problems(args.plot, [], [])
     if args.find_max:
         try:
             check_tolerance(args.tolerance)
@@ -129,12 +184,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             if c is None or var not in c.variables or \
                     c.variables[var].causality not in ("parameter", "input"):
                 problems.append(f"--vary {name}: no parameter {var!r} in component {comp!r}")
+                continue
+            values = dict(varies)[name]
+            for value in values:  # each value of the variable's type and range
+                try:
+                    parse_value(c.variables[var], value, f"--vary {name}")
+                except ValueError as e:
+                    problems.append(str(e))
+        if args.find_max and not problems:
+            problems += sw.push_window_problems(system, args.find_max, dict(varies),
+                                                args.stop_time)
         if problems:
             raise SystemProblems(problems)
     target = next((v for v in varies if v[0] == args.find_max), None)
     if args.find_max and target is None:
         raise SystemProblems([f"--find-max {args.find_max}: also give its range with "
                               f"--vary {args.find_max}=low:high:count"])
+    grid = None if args.find_max else sw.Sweep(spec, varies, args.output)
+    if grid is not None and args.output and args.output.exists():
+        grid.check_output()  # a table of another sweep is refused before any worker starts
     with sw.sweep_client(args.workers, args.scheduler) as client:
         if args.find_max:
             others = [v for v in varies if v[0] != args.find_max]
@@ -143,8 +211,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                scan_from=args.scan_from)
             sw.add_ceilings(rows, args.system, args.parameter_set, sets, args.find_max)
             if args.output:
-                args.output.parent.mkdir(parents=True, exist_ok=True)
-                with open(args.output, "w", newline="") as f:
+                from orchestrator.paths import replace_whole
+
+                with replace_whole(args.output) as tmp, open(tmp, "w", newline="") as f:
                     w = csv.DictWriter(f, fieldnames=list(rows[0]))
                     w.writeheader()
                     w.writerows(rows)
@@ -153,8 +222,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                 for k, v in row.items() if v not in ("", None)
                                 and k != "note") + (f" ({row['note']})" if row["note"] else ""))
         else:
-            result = sw.Sweep(spec, varies, args.output)
-            rows = result.run(client, progress=not args.quiet)
+            rows = grid.run(client, progress=not args.quiet)
             failed = sum(bool(r["error"]) for r in rows)
             print(f"{len(rows)} cases, {failed} failed" + (f"; wrote {args.output}"
                                                            if args.output else ""))
@@ -168,7 +236,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     from orchestrator.animate import animate_files
+    from orchestrator.animate import output_problems as animation_problems
+    from orchestrator.paths import output_problems
 
+    problems = animation_problems(args.output, args.fps, args.speed)
+    problems += output_problems([("-o", args.output)],
+                                [(f"the results {p}", p) for p in args.results]
+                                + [(f"the sidecar of {p}", p.with_suffix(".json"))
+                                   for p in args.results])
+    if problems:
+        raise SystemProblems(problems)
     animate_files(args.results, args.output, args.title, args.suptitle or "", args.fps,
                   args.speed)
     print(f"wrote {args.output}")
@@ -177,7 +254,11 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def cmd_diagram(args: argparse.Namespace) -> int:
     from orchestrator.diagram import write_diagram
+    from orchestrator.paths import output_problems
 
+    problems = output_problems([("-o", args.output)], [("the system", args.system)])
+    if problems:
+        raise SystemProblems(problems)
     write_diagram(args.system, args.output)
     print(f"wrote {args.output}")
     return 0
@@ -185,26 +266,62 @@ def cmd_diagram(args: argparse.Namespace) -> int:
 
 def cmd_pack(args: argparse.Namespace) -> int:
     from orchestrator.pack import pack
+    from orchestrator.paths import output_problems
 
-    for ssd in args.ssd:
-        target = Path(args.out) / f"{Path(ssd).stem}.ssp"
-        pack(ssd, target)
+    targets = [(ssd, Path(args.out) / f"{Path(ssd).stem}.ssp") for ssd in args.ssd]
+    stems = [t for _, t in targets]
+    problems = [f"{a} and {b}: both would be packed into {t} (the archive is named after "
+                "the .ssd's stem); rename one or pack them into different --out folders"
+                for i, (a, t) in enumerate(targets) for b, u in targets[i + 1:] if t == u]
+    if not problems:
+        problems = output_problems([("the archive", t) for t in stems],
+                                   [("the system", ssd) for ssd in args.ssd])
+    if problems:
+        raise SystemProblems(problems)
+    for ssd, target in targets:
+        pack(ssd, target, args.root)
         print(f"packed {target}")
     return 0
 
 
+def cmd_info(args: argparse.Namespace) -> int:
+    from orchestrator.info import describe
+
+    print(describe(args.file, args.parameter_set, _assignments(args.set, "--set")), end="")
+    return 0
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("nao-balance-cosim")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Help that shows each option's default and keeps the epilog's lines."""
+
+
 def parser() -> argparse.ArgumentParser:
+    from orchestrator.master import ALGORITHMS
+    from orchestrator.scenario import scenario_names
+
     p = argparse.ArgumentParser(prog="python -m orchestrator",
-                                description="Run co-simulations of FMUs described in SSP.")
+                                description="Run co-simulations of FMUs described in SSP.",
+                                epilog=EPILOG, formatter_class=_Help)
     p.add_argument("--debug", action="store_true", help="show Python tracebacks")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
 
-    r = sub.add_parser("run", help="run a system (.ssp or .ssd)")
-    r.add_argument("system", type=Path)
-    r.add_argument("--start-time", type=float, default=0.0, metavar="S")
-    r.add_argument("--stop-time", type=float, default=10.0, metavar="S")
+    r = sub.add_parser("run", help="run a system (.ssp or .ssd)", epilog=EPILOG,
+                       formatter_class=_Help)
+    r.add_argument("system", type=Path, help="an .ssp archive or a loose .ssd")
+    r.add_argument("--start-time", type=float, default=0.0, metavar="S", help="start (s)")
+    r.add_argument("--stop-time", type=float, default=10.0, metavar="S", help="stop (s)")
     r.add_argument("--step", type=float, default=0.01, metavar="S",
-                   help="communication step (default 0.01 s)")
+                   help="communication step (s)")
     r.add_argument("--allow-short-last-step", action="store_true",
                    help="let a step that does not divide the span end with a shorter step")
     r.add_argument("--parameter-set", action="append", default=[], metavar="FILE.ssv")
@@ -226,12 +343,15 @@ def parser() -> argparse.ArgumentParser:
                    metavar="COMP.PORT")
     r.add_argument("--animate", type=Path, metavar="robot.gif|.mp4|.html",
                    help="also write an animation of the robot (see the animate command)")
-    r.add_argument("--speed", type=float, default=1.0, help="animation speed (1: real time)")
+    r.add_argument("--speed", type=float, default=1.0,
+                   help="animation speed (simulated s per s; 1: real time)")
     r.set_defaults(func=cmd_run)
 
-    c = sub.add_parser("scenario", help="run the paper's trials (ssp/scenarios/*.toml)")
-    c.add_argument("trials", nargs="+", metavar="TRIAL", help="fig5, fig6, fig7, ... or all, or a "
-                   "path to a trial file (.toml)")
+    c = sub.add_parser("scenario", help="run the paper's trials (ssp/scenarios/*.toml)",
+                       epilog=EPILOG, formatter_class=_Help)
+    c.add_argument("trials", nargs="+", metavar="TRIAL",
+                   help=f"one of {', '.join(scenario_names())}, or all, or a path to a trial "
+                   "file (.toml)")
     c.add_argument("--output-dir", type=Path, default=Path("out"),
                    help="where each trial's folder goes (default out/; existing files in it "
                    "are overwritten, metrics.json is updated)")
@@ -243,11 +363,14 @@ def parser() -> argparse.ArgumentParser:
                    help="also write <trial>/robot.gif and a side-by-side GIF per push pair")
     c.set_defaults(func=cmd_scenario)
 
-    w = sub.add_parser("sweep", help="run a system over a grid of parameters on Dask")
+    w = sub.add_parser("sweep", help="run a system over a grid of parameters on Dask",
+                       epilog=EPILOG, formatter_class=_Help)
     w.add_argument("system", type=Path)
     w.add_argument("--vary", action="append", default=[], metavar="COMP.VAR=A:B:N|V1,V2")
-    w.add_argument("--workers", type=int, metavar="N", help="LocalCluster workers")
-    w.add_argument("--scheduler", metavar="tcp://HOST:8786", help="an existing scheduler")
+    w.add_argument("--workers", type=int, metavar="N",
+                   help="LocalCluster workers (default: one per core)")
+    w.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="an existing scheduler, instead of a LocalCluster (not with --workers)")
     w.add_argument("--output", type=Path, metavar="sweep.csv",
                    help="the table; an existing one with the same columns is continued "
                    "(only missing cases run), but with --find-max it is overwritten")
@@ -268,7 +391,8 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=cmd_sweep)
 
-    a = sub.add_parser("animate", help="animate the robot from results CSVs (side by side)")
+    a = sub.add_parser("animate", help="animate the robot from results CSVs (side by side)",
+                       epilog=EPILOG, formatter_class=_Help)
     a.add_argument("results", nargs="+", type=Path, metavar="RESULTS.csv")
     a.add_argument("-o", "--output", type=Path, required=True,
                    metavar="robot.gif|robot.mp4|robot.html")
@@ -280,16 +404,30 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--suptitle", metavar="TEXT", help="title over the panels")
     a.set_defaults(func=cmd_animate)
 
-    d = sub.add_parser("diagram", help="draw the block diagram from the SSD's geometry")
+    d = sub.add_parser("diagram", help="draw the block diagram from the SSD's geometry",
+                       epilog=EPILOG, formatter_class=_Help)
     d.add_argument("system", type=Path)
     d.add_argument("-o", "--output", type=Path, required=True, metavar="diagram.svg",
                    help="the SVG to write (only .svg; an existing file is overwritten)")
     d.set_defaults(func=cmd_diagram)
 
-    k = sub.add_parser("pack", help="pack .ssd files and their FMUs into .ssp archives")
+    k = sub.add_parser("pack", help="pack .ssd files and their FMUs into .ssp archives",
+                       epilog=EPILOG, formatter_class=_Help)
     k.add_argument("ssd", nargs="+", type=Path)
-    k.add_argument("--out", type=Path, default=Path("fmus"))
+    k.add_argument("--out", type=Path, default=Path("fmus"),
+                   help="the folder of the archives (<stem>.ssp each)")
+    k.add_argument("--root", type=Path, default=Path("."),
+                   help="every FMU and parameter set packed must lie under this folder")
     k.set_defaults(func=cmd_pack)
+
+    i = sub.add_parser("info", help="list a system's components and variables, or an FMU's",
+                       epilog=EPILOG, formatter_class=_Help)
+    i.add_argument("file", type=Path, help="an .ssp, .ssd or .fmu")
+    i.add_argument("--parameter-set", action="append", default=[], metavar="FILE.ssv",
+                   help="show the values these parameter sets give")
+    i.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="show the values after these")
+    i.set_defaults(func=cmd_info)
     return p
 
 
@@ -298,34 +436,48 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
-
-    # SIGTERM unwinds like Ctrl-C (results kept, instances freed, folders removed)
+    """Run the command line; returns its exit status (EXIT_CODES)."""
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    # SIGTERM unwinds like Ctrl-C (results kept, instances freed, folders removed), from the
+    # start: also while NumPy and FMPy are imported
     handled = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if handled else None
     try:
+        args = parser().parse_args(argv)
+        debug = args.debug
         return args.func(args)
     except SystemProblems as e:
-        if args.debug:
+        if debug:
             raise
         for problem in e.problems:
             print(f"error: {problem}", file=sys.stderr)
         return 2
+    except WriteFailed as e:  # no room for the results or the extracted files
+        if debug:
+            raise
+        print(f"error: {e}", file=sys.stderr)
+        return 1
     except (OSError, ValueError) as e:
-        if args.debug:
+        if debug:
             raise
         print(f"error: {e}", file=sys.stderr)
         return 2
     except Terminated:
-        if args.debug:
+        if debug:
             raise
         print("terminated: the results written so far are kept", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
-        if args.debug:
+        if debug:
             raise
         print("interrupted: the results written so far are kept", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug of ours or a library's: one line, not a traceback
+        if debug:
+            raise
+        print(f"error: unexpected {type(e).__name__}: {e} (run again with --debug for the "
+              "traceback, and report it)", file=sys.stderr)
+        return 1
     finally:
         if handled:
             signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)

@@ -58,6 +58,61 @@ DEFAULT_FPS = 25.0
 """Frames per second (a GIF stores frame delays in 10 ms units: 25 fps is exactly 40 ms)."""
 
 
+MAX_FRAMES = 5000
+"""Most frames an animation may have (NAO_COSIM_MAX_FRAMES overrides): 200 s at 25 fps. A GIF
+keeps every frame in memory until it is written, one byte a pixel (about 70 kB a frame for
+one robot, 180 kB for a pair at the default size): at most about 0.9 GB."""
+
+MAX_FPS = 100.0
+"""Most frames per second (a GIF's shortest frame delay is 10 ms)."""
+
+WRITERS = (".gif", ".mp4", ".html")
+"""The suffixes an animation is written as."""
+
+
+def max_frames() -> int:
+    """MAX_FRAMES, or the whole number in NAO_COSIM_MAX_FRAMES."""
+    import os
+
+    text = os.environ.get("NAO_COSIM_MAX_FRAMES", "").strip()
+    try:
+        return int(text) if text else MAX_FRAMES
+    except ValueError:
+        raise SystemProblems([f"NAO_COSIM_MAX_FRAMES={text!r}: expected a whole number"]) \
+            from None
+
+
+def output_problems(path: str | Path, fps: float = DEFAULT_FPS, speed: float = 1.0,
+                    span: float | None = None) -> list[str]:
+    """List what is wrong with writing an animation to path at fps and speed, before any
+    drawing (or, from `run --animate`, before the first step): the suffix, ffmpeg for MP4,
+    the frame rate (a GIF's must be 100/n fps), the speed and, for a span of simulated time
+    (s), the number of frames against `max_frames()`."""
+    from matplotlib import animation as mpl_animation
+
+    problems = []
+    suffix = Path(path).suffix.lower()
+    if suffix not in WRITERS:
+        problems.append(f"{path}: write a .gif, .mp4 or .html")
+    elif suffix == ".mp4" and not mpl_animation.writers.is_available("ffmpeg"):
+        problems.append(f"{path}: MP4 needs ffmpeg, which is not on the PATH; install it or "
+                        "write a .gif or .html instead")
+    if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
+        problems.append(f"--fps {fps:g}: must be > 0 and at most {MAX_FPS:g}")
+    elif suffix == ".gif" and abs(100.0 / fps - round(100.0 / fps)) > 1e-9:
+        problems.append(f"{path}: a GIF stores frame delays in whole 10 ms, so {fps:g} fps "
+                        "would play at the wrong speed: use 25 fps (or 20, 50)")
+    if not (math.isfinite(speed) and speed > 0):
+        problems.append(f"--speed {speed:g}: must be a number > 0")
+    elif not problems and span is not None:
+        frames = math.floor(span * fps / speed + 1e-9) + 1
+        if frames > max_frames():
+            problems.append(f"{path}: {frames:.4g} frames ({span:g} s at {fps:g} fps, speed "
+                            f"{speed:g}), more than the limit of {max_frames()} "
+                            "(NAO_COSIM_MAX_FRAMES): raise --speed or lower --fps")
+    return problems
+
+
 def required_columns(plant: str = "plant") -> list[str]:
     """The CSV columns an animation needs, for a plant component named `plant`."""
     return [f"{plant}.{n}" for n in PLANT_OUTPUTS] + list(OTHER_OUTPUTS)
@@ -121,20 +176,38 @@ def check_columns(names: Sequence[str], source: str, plant: str = "plant") -> No
 def read_results(path: Path, plant: str = "plant") -> np.ndarray:
     """The time and required columns of a results CSV, as a structured array (refuses a CSV
     that lacks any, naming them)."""
+    import warnings
+
     path = Path(path)
-    with open(path) as f:
-        header = f.readline().strip().split(",")
+    if not path.is_file():
+        raise SystemProblems([f"{path}: no such file" if not path.exists() else
+                              f"{path}: not a regular file"])
+    try:
+        with open(path, encoding="utf-8") as f:
+            header = f.readline(1 << 20).strip().split(",")
+    except (UnicodeDecodeError, OSError) as e:
+        raise SystemProblems([f"{path}: not a results CSV ({e})"]) from None
     if not header or header[0] != "time":
         raise SystemProblems([f"{path}: not a results CSV (the first column must be time)"])
     cols = ["time", *required_columns(plant)]
     check_columns(header, str(path), plant)
     index = [header.index(c) for c in cols]
     try:
-        values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=index, ndmin=2)
-    except ValueError as e:
-        raise SystemProblems([f"{path}: {e}"]) from e
+        with warnings.catch_warnings():  # an empty table: refused below, not warned of
+            warnings.simplefilter("ignore", UserWarning)
+            values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=index, ndmin=2,
+                                encoding="utf-8")
+    except (ValueError, UnicodeDecodeError) as e:
+        raise SystemProblems([f"{path}: not a results CSV ({e})"]) from None
     if len(values) == 0:
         raise SystemProblems([f"{path}: no rows"])
+    bad = [c for j, c in enumerate(cols) if not np.isfinite(values[:, j]).all()]
+    if bad:
+        raise SystemProblems([f"{path}: non-finite values in column(s) {', '.join(bad)}"])
+    if np.any(np.diff(values[:, 0]) < 0):
+        k = int(np.flatnonzero(np.diff(values[:, 0]) < 0)[0]) + 1  # the row going back
+        raise SystemProblems([f"{path}: time runs backwards at line {k + 2} (t = "
+                              f"{values[k, 0]:g} s after {values[k - 1, 0]:g} s)"])
     data = np.empty(len(values), dtype=[(c, np.float64) for c in cols])
     for j, c in enumerate(cols):
         data[c] = values[:, j]
@@ -143,9 +216,14 @@ def read_results(path: Path, plant: str = "plant") -> np.ndarray:
 
 def frame_times(t0: float, t1: float, fps: float = DEFAULT_FPS, speed: float = 1.0) -> np.ndarray:
     """Times (s, simulated) shown by the frames: t0, t0 + speed/fps, ... up to t1."""
-    if not (fps > 0 and speed > 0 and math.isfinite(fps * speed)):
-        raise ValueError(f"fps {fps} and speed {speed} must be > 0")
+    if not (0 < fps <= MAX_FPS and speed > 0 and math.isfinite(fps * speed)):
+        raise SystemProblems([f"fps {fps:g} and speed {speed:g} must be > 0 (fps at most "
+                              f"{MAX_FPS:g})"])
     n = int(math.floor((t1 - t0) * fps / speed + 1e-9)) + 1
+    if n > max_frames():
+        raise SystemProblems([f"{n} frames ({t1 - t0:g} s at {fps:g} fps, speed {speed:g}), "
+                              f"more than the limit of {max_frames()} (NAO_COSIM_MAX_FRAMES):"
+                              " raise the speed or lower the frame rate"])
     return t0 + np.arange(n) * speed / fps
 
 
@@ -535,33 +613,28 @@ class Animation:
 
     def save(self, path: str | Path) -> Path:
         """Write a .gif (Pillow), .mp4 (ffmpeg) or .html (to_jshtml)."""
-        from matplotlib import animation as mpl_animation
+        from orchestrator.paths import replace_whole
 
         path = Path(path)
         suffix = path.suffix.lower()
-        if suffix not in (".gif", ".mp4", ".html"):
-            raise ValueError(f"{path}: write a .gif, .mp4 or .html")
-        if suffix == ".mp4" and not mpl_animation.writers.is_available("ffmpeg"):
-            raise ValueError(f"{path}: MP4 needs ffmpeg, which is not on the PATH; install it "
-                             "or write a .gif or .html instead")
-        if suffix == ".gif" and abs(100.0 / self.fps - round(100.0 / self.fps)) > 1e-9:
-            raise ValueError(f"{path}: a GIF stores frame delays in whole 10 ms, so "
-                             f"{self.fps:g} fps would play at the wrong speed: use 25 fps "
-                             "(or 20, 50)")
-        path.parent.mkdir(parents=True, exist_ok=True)
+        problems = output_problems(path, self.fps, self.speed)
+        if problems:
+            self.close()
+            raise SystemProblems(problems)
         try:
-            if suffix == ".html":
-                import matplotlib
+            with replace_whole(path) as tmp:  # no truncated file on a failure
+                if suffix == ".html":
+                    import matplotlib
 
-                with matplotlib.rc_context({"animation.embed_limit": 200.0}):
-                    path.write_text(self.animation().to_jshtml(fps=self.fps))
-            else:
-                palette = self.palette() if suffix == ".gif" else None
-                writer = _canvas_writer(suffix, self.fps, palette)
-                with writer.saving(self.figure, path, self.figure.dpi):
-                    for k in range(self.frames):
-                        self.render(k)
-                        writer.grab_frame()
+                    with matplotlib.rc_context({"animation.embed_limit": 200.0}):
+                        tmp.write_text(self.animation().to_jshtml(fps=self.fps))
+                else:
+                    palette = self.palette() if suffix == ".gif" else None
+                    writer = _canvas_writer(suffix, self.fps, palette)
+                    with writer.saving(self.figure, tmp, self.figure.dpi):
+                        for k in range(self.frames):
+                            self.render(k)
+                            writer.grab_frame()
         finally:
             self.close()
         return path

@@ -10,6 +10,10 @@ from __future__ import annotations
 from html import escape
 from pathlib import Path
 
+from lxml import etree
+
+from orchestrator.errors import SystemProblems
+from orchestrator.paths import replace_whole
 from orchestrator.ssd_xml import NS, read_ssd_xml
 
 SCALE, MARGIN = 7.0, 40.0
@@ -26,12 +30,25 @@ def write_diagram(system: str | Path, target: str | Path) -> None:
         raise ValueError(f"{target}: the diagram is written as SVG only; give a .svg output "
                          "(convert it with e.g. rsvg-convert or Inkscape for other formats)")
     root = read_ssd_xml(system).getroot()
+    try:
+        svg = _svg(root)
+    except (TypeError, ValueError, AttributeError) as e:  # an attribute missing or no number
+        raise SystemProblems([f"{system}: cannot draw the diagram: the SSD's geometry is "
+                              f"incomplete ({e})"]) from None
+    with replace_whole(target) as tmp:  # whole or not at all
+        tmp.write_text(svg)
+
+
+def _svg(root: etree._Element) -> str:
+    """The SVG text of the diagram of the SSD at root."""
     sys_el = root.find("ssd:System", NS)
+    if sys_el is None:
+        raise ValueError("no System element")
     blocks, ports = {}, {}
     for comp in sys_el.findall("ssd:Elements/ssd:Component", NS):
         g = comp.find("ssd:ElementGeometry", NS)
         if g is None:
-            raise ValueError(f"{system}: component {comp.get('name')}: no ElementGeometry")
+            raise ValueError(f"component {comp.get('name')}: no ElementGeometry")
         x1, y1, x2, y2 = (float(g.get(k)) for k in ("x1", "y1", "x2", "y2"))
         name = comp.get("name")
         blocks[name] = (min(x1, x2), min(y1, y2), max(x1, x2), max(y1, y2),
@@ -57,6 +74,8 @@ def write_diagram(system: str | Path, target: str | Path) -> None:
             points = list(zip(xs, ys, strict=True))
         wires.setdefault(key, points)
 
+    if not blocks:
+        raise ValueError("no components")
     xs = [v for b in blocks.values() for v in (b[0], b[2])]
     ys = [v for b in blocks.values() for v in (b[1], b[3])]
     ys += [p[1] for pts in wires.values() for p in pts]
@@ -109,5 +128,4 @@ def write_diagram(system: str | Path, target: str | Path) -> None:
         out.append(f'<text x="{tx(px) + inside:.1f}" y="{ty(py) + 3:.1f}" '
                    f'text-anchor="{anchor}">{escape(label)}</text>')
     out.append("</svg>")
-    Path(target).parent.mkdir(parents=True, exist_ok=True)
-    Path(target).write_text("\n".join(out) + "\n")
+    return "\n".join(out) + "\n"

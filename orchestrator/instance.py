@@ -37,6 +37,7 @@ from fmpy.fmi2 import (
 from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription, ModelVariable
 
+from orchestrator.errors import SystemProblems, WriteFailed
 from orchestrator.fmi3 import Fmi3Slave, is_fmi3, scalar_description
 from orchestrator.safety import check_fmu, safe_extract
 
@@ -149,6 +150,34 @@ def model_description(path: Path) -> ModelDescription:
     return md
 
 
+def _why(e: Exception) -> str:
+    """Return an exception in words for a message: its text, else its type's name."""
+    text = str(e).strip().splitlines()
+    return text[0] if text else type(e).__name__
+
+
+def extract_to_temporary(path: Path, what: str, prefix: str | None = None) -> Path:
+    """Extract an archive (checked, `safe_extract`) into a new temporary folder.
+
+    A failure to write there (a full disk) is a WriteFailed naming the archive and the
+    folder, and leaves no folder behind.
+    """
+    try:
+        folder = Path(tempfile.mkdtemp(prefix=prefix))
+    except OSError as e:
+        raise WriteFailed(f"{what}: {path}: could not make a temporary folder in "
+                          f"{tempfile.gettempdir()} (TMPDIR): {e.strerror or e}") from e
+    try:
+        return safe_extract(path, folder)
+    except OSError as e:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise WriteFailed(f"{what}: {path}: could not extract into {folder} (TMPDIR): "
+                          f"{e.strerror or e}") from e
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+
+
 @dataclass
 class LogMessage:
     """One message an FMU logged."""
@@ -212,19 +241,44 @@ class FmuInstance:
         check_fmu(self.path)  # refuse a hostile archive or modelDescription.xml first
         self.md = scalar_description(model_description(self.path))
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.unzipdir = safe_extract(self.path, tempfile.mkdtemp())
+        self.unzipdir = extract_to_temporary(self.path, self.name)
         self._callbacks, self._key = logging_callbacks(self.log)
-        if is_fmi3(self.md):
-            self.fmu = Fmi3Slave(self.md, self.unzipdir, self.name, self._log3)
-        else:
-            self.fmu = FMU2Slave(
-                guid=self.md.guid,
-                unzipDirectory=self.unzipdir,
-                modelIdentifier=self.md.coSimulation.modelIdentifier,
-                instanceName=self.name,
-            )
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
+        self.fmu = None
+        try:
+            if is_fmi3(self.md):
+                self.fmu = Fmi3Slave(self.md, self.unzipdir, self.name, self._log3)
+            else:
+                self.fmu = FMU2Slave(
+                    guid=self.md.guid,
+                    unzipDirectory=self.unzipdir,
+                    modelIdentifier=self.md.coSimulation.modelIdentifier,
+                    instanceName=self.name,
+                )
+            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
+        except BaseException as e:  # no binary, a garbage one, a wrong GUID: say so, clean up
+            self._discard()
+            if not isinstance(e, Exception):
+                raise
+            logged = "; ".join(self.errors()[-3:])
+            raise SystemProblems([f"component {self.name}: {self.path}: could not load or "
+                                  f"instantiate the FMU ({_why(e)})"
+                                  + (f": {logged}" if logged else "")]) from e
         self.time = 0.0
+
+    def _discard(self) -> None:
+        """Unload what a failed instantiation loaded and remove its folder."""
+        if self.fmu is not None:
+            try:
+                if getattr(self.fmu, "component", None):
+                    self.fmu.fmi2FreeInstance(self.fmu.component)
+            except Exception:  # noqa: S110 - the instantiation failed already
+                pass
+            try:
+                self.fmu.freeLibrary()
+            except Exception:  # noqa: S110 - not loaded
+                pass
+        release_log(self._key)
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
 
     def _log3(self, status: int, category: str, text: str) -> None:
         """Keep an FMI 3.0 FMU's log message (its statuses number as FMI 2.0's)."""

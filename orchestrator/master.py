@@ -89,6 +89,14 @@ def find_algebraic_loop(system: System) -> list[str] | None:
 
 ALGORITHMS = ("gauss-seidel", "jacobi", "jacobi-feedthrough")
 
+MAX_STEPS = 1e12
+"""Most communication steps a run may take (far beyond any run's time; a larger count comes
+from a step or span that overflows)."""
+
+STEP_RESOLUTION = 1e-6
+"""A step within this relative distance of one that divides the span is taken as that one:
+a float32 step (np.float32(0.01) is 2.2e-10 s off) or a step printed with 7 digits."""
+
 
 def feedthrough_order(system: System) -> list[str]:
     """Order the components with a direct-feedthrough output, each after its sources.
@@ -327,13 +335,19 @@ def _settings_problems(system: System, start_time: float, stop_time: float, step
                        algorithm: str, allow_short_last_step: bool) -> list[str]:
     """List what is wrong with a master's span, step and algorithm for system."""
     problems = []
-    if not (math.isfinite(start_time) and math.isfinite(stop_time)) or stop_time <= start_time:
+    for name, value in (("start time", start_time), ("stop time", stop_time), ("step", step)):
+        if not math.isfinite(value):
+            problems.append(f"{name} {value}: must be a finite number of seconds")
+    if not problems and stop_time <= start_time:
         problems.append(f"stop time {stop_time} must be after the start time {start_time}")
-    if not (math.isfinite(step) and step > 0):
+    if math.isfinite(step) and not step > 0:
         problems.append(f"step {step} must be > 0")
     elif not problems:
         n = (stop_time - start_time) / step
-        if abs(n - round(n)) > 1e-9 * max(1.0, n) and not allow_short_last_step:
+        if not n <= MAX_STEPS:
+            problems.append(f"step {step} over the span {stop_time - start_time} s is "
+                            f"{n:.3g} steps, more than the limit of {MAX_STEPS:.0e}")
+        elif abs(n - round(n)) > STEP_RESOLUTION * max(1.0, n) and not allow_short_last_step:
             problems.append(f"step {step} does not divide the span {stop_time - start_time} "
                             "(allow a shorter last step to run anyway)")
     if algorithm not in ALGORITHMS:
@@ -341,6 +355,32 @@ def _settings_problems(system: System, start_time: float, stop_time: float, step
     elif algorithm != "gauss-seidel":
         problems += jacobi_refusals(system)
     return problems
+
+
+def _seconds(*values: object) -> tuple[float, ...]:
+    """Return the times and step as Python floats (a numpy float32 too).
+
+    SystemProblems if one is not a number.
+    """
+    out = []
+    for v in values:
+        try:
+            if isinstance(v, (bool, str)):
+                raise TypeError
+            out.append(float(v))  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise SystemProblems([f"{v!r}: a time or step must be a number of seconds"]) \
+                from None
+    return tuple(out)
+
+
+def _snapped(start_time: float, stop_time: float, step: float) -> float:
+    """Return the step that divides the span if step is within STEP_RESOLUTION of it."""
+    n = (stop_time - start_time) / step
+    k = round(n)
+    if k >= 1 and 1e-9 * n < abs(n - k) <= STEP_RESOLUTION * n:
+        return (stop_time - start_time) / k
+    return step
 
 
 def _read_ports(system: System, order: list[str],
@@ -417,10 +457,14 @@ class Master:
                  step: float = 0.01, algorithm: str = "gauss-seidel",
                  record: Sequence[str] | None = None, allow_short_last_step: bool = False,
                  stop_on: str | None = None) -> None:
+        if isinstance(record, str):  # one port, not a sequence of characters
+            record = [record]
+        start_time, stop_time, step = _seconds(start_time, stop_time, step)
         problems = _settings_problems(system, start_time, stop_time, step, algorithm,
                                       allow_short_last_step)
         if problems:
             raise SystemProblems(problems)
+        step = _snapped(start_time, stop_time, step)
         self.system = system
         self.start_time, self.stop_time, self.step = start_time, stop_time, step
         self.algorithm = algorithm
@@ -434,6 +478,9 @@ class Master:
         self.columns = self._columns(record)
         if stop_on is not None and stop_on not in self.position:
             raise SystemProblems([f"stop on {stop_on}: not an output of the system"])
+        if stop_on is not None and self.position[stop_on][0] == "Real":
+            raise SystemProblems([f"stop on {stop_on}: a Real output; give a Boolean or "
+                                  "Integer output (the run stops when it is not 0)"])
         self.stop_on = self.position.get(stop_on) if stop_on else None
         self.stop_on_name = stop_on
         self._record = self._record_slices()
@@ -760,12 +807,18 @@ class Master:
         self.metadata = self._metadata(state.reason, state.outcome is Outcome.COMPLETED, last,
                                        state.stepped, end - state.t0, loop_end - state.t_loop)
         if output:
+            from orchestrator.paths import replace_whole
+
             sidecar = output.with_suffix(".json")
             try:
-                sidecar.write_text(json.dumps(self.metadata, indent=2) + "\n")
+                with replace_whole(sidecar) as tmp:  # whole or not at all
+                    tmp.write_text(json.dumps(self.metadata, indent=2) + "\n")
             except OSError as e:
+                state.outcome = Outcome.FAILED if state.outcome is not Outcome.INTERRUPTED \
+                    and state.outcome is not Outcome.TERMINATED else state.outcome
                 state.reason = self.metadata["stop_reason"] = (
-                    f"{state.reason}; the sidecar {sidecar} could not be written: {e}")
+                    f"{state.reason}; the sidecar {sidecar} could not be written: "
+                    f"{e.strerror or e}")
 
     def _non_finite(self) -> str | None:
         real = self.values["Real"]
@@ -799,11 +852,14 @@ class Master:
                   wall: float, stepping: float) -> dict:
         comps = {}
         for name, comp in self.system.components.items():
-            comps[name] = {"fmu": str(comp.fmu), "guid": comp.model_description.guid,
+            comps[name] = {"fmu": comp.origin, "guid": comp.model_description.guid,
                            "model": comp.model_description.modelName,
                            "parameters": comp.parameters}
         return {
             "system": str(self.system.source),
+            "parameter_sets": self.system.parameter_sets,
+            "set": {k: v if isinstance(v, (bool, int, float)) else str(v)
+                    for k, v in self.system.sets.items()},
             "components": comps,
             "master": {"algorithm": self.algorithm, "order": self.order, "step": self.step,
                        "start_time": self.start_time, "stop_time": self.stop_time},
@@ -900,8 +956,10 @@ class _CsvWriter:
         if self.pending and self.fd is not None:
             # what np.savetxt(fmt="%.17g", delimiter=",") writes, without the class it
             # defines per call (cyclic garbage that piles up between collections)
-            line = ",".join(["%.17g"] * len(self.pending[0])) + "\n"
-            text = "".join(line % tuple(row) for row in self.pending)
+            # the time as the shortest text that reads back the same (repr), as FMPy writes
+            # it; the values with 17 digits, which read back the same too
+            line = "%r," + ",".join(["%.17g"] * (len(self.pending[0]) - 1)) + "\n"
+            text = "".join(line % (float(row[0]), *row[1:]) for row in self.pending)
             last = float(self.pending[-1][0])
             self.pending.clear()
             self._write(text.encode(), last)

@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 import sys
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -77,6 +78,8 @@ def load_scenario(path: str | Path) -> Scenario:
                  for close in [difflib.get_close_matches(k, KEYS, n=1)]]
     if spec.get("kind") not in (None, "walk", "push"):
         problems.append(f"{path}: kind must be 'walk' or 'push'")
+    problems += [f"{path}: {key} = {spec[key]!r}: {why}" for key in KEYS if key in spec
+                 for why in [_type_problem(key, spec[key])] if why]
     if problems:
         raise SystemProblems(problems)
     base = path.parent
@@ -90,6 +93,46 @@ def load_scenario(path: str | Path) -> Scenario:
         tolerance=float(spec.get("tolerance", 0.01)), fall=spec.get("fall", "plant.fallen"),
         push=spec.get("push", "push"),
         sets=dict(spec.get("set", {})))
+
+
+def _number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _dotted(v: object) -> bool:
+    return isinstance(v, str) and "." in v.strip(".")
+
+
+TYPES: dict[str, tuple[str, Callable[[object], bool]]] = {
+    "title": ("expected a string", lambda v: isinstance(v, str)),
+    "system": ("expected a path (a string)", lambda v: isinstance(v, str) and bool(v)),
+    "parameter_sets": ("expected a list of paths (strings)",
+                       lambda v: isinstance(v, list) and all(isinstance(p, str) for p in v)),
+    "stop_time": ("expected a number of seconds > 0", lambda v: _number(v) and v > 0),
+    "kind": ("expected 'walk' or 'push'", lambda v: v in ("walk", "push")),
+    "setting": ("expected a string", lambda v: isinstance(v, str)),
+    "push_force": ("expected a number of newtons or \"auto\"",
+                   lambda v: _number(v) or v == "auto"),
+    "loop": ("expected component.variable (a string)", _dotted),
+    "loop_on": ("expected true or false (a Boolean, not a string)",
+                lambda v: isinstance(v, bool)),
+    "force_range": ("expected [low, high] in newtons, low < high",
+                    lambda v: isinstance(v, list) and len(v) == 2 and all(map(_number, v))
+                    and v[0] < v[1]),
+    "tolerance": ("expected a number > 0", lambda v: _number(v) and v > 0),
+    "fall": ("expected component.output (a string)", _dotted),
+    "push": ("expected a component name (a string)", lambda v: isinstance(v, str) and bool(v)),
+    "set": ("expected a table of component.variable = value",
+            lambda v: isinstance(v, dict) and all(
+                _dotted(k) and (isinstance(x, (str, bool)) or _number(x)) for k, x in v.items())),
+}
+"""What each key of a trial file takes: the message for a value of another type, and the
+test."""
+
+
+def _type_problem(key: str, value: object) -> str | None:
+    why, ok = TYPES[key]
+    return None if ok(value) else why
 
 
 def scenario_names() -> list[str]:
@@ -213,15 +256,56 @@ def run_scenario(sc: Scenario, out_dir: Path, replace: Mapping[str, str] | None 
     return metrics, data
 
 
+def push_window_refusal(where: str, component: str, start: float, duration: float,
+                        stop: float) -> str | None:
+    """Why a push from start for duration (s) cannot be measured in a run to stop (s): it
+    starts at or after the stop time (the run would report a push of 0 N, or a capacity at
+    the top of any range); None if it starts before."""
+    if start < stop:
+        return None
+    return (f"{where}: component {component}: the push window t_start = {start:g} s to "
+            f"{start + duration:g} s starts at or after the stop time {stop:g} s: nothing "
+            f"would push (give a stop time after {start + duration:g} s)")
+
+
+def check_scenario(sc: Scenario, replace: Mapping[str, str] | None = None,
+                   stop_time: float | None = None, push_force: float | None = None) -> None:
+    """Check what a trial needs without running it: its system loads with its parameter
+    sets, values and loop switch; `fall` is a Boolean or Integer output; a push trial's
+    `push` component has force, t_start and duration, and its push starts before the stop
+    time. Raises SystemProblems naming the trial's file."""
+    stop = stop_time or sc.stop_time
+    sets: dict[str, str | Value] = dict(sc.sets)
+    if sc.kind == "push":
+        sets[sc.loop] = sc.loop_on
+    with load_system(sc.system, sc.parameter_sets, sets, dict(replace or {})) as s:
+        try:
+            Master(s, 0.0, stop, record=[sc.fall], stop_on=sc.fall)
+        except SystemProblems as e:
+            raise SystemProblems([f"{sc.path}: fall = {sc.fall!r}: {p}" if "stop on" in p
+                                  or "--record" in p else f"{sc.path}: {p}"
+                                  for p in e.problems]) from None
+        if sc.kind != "push":
+            return
+        push = s.components.get(sc.push)
+        if push is None or not {"force", "t_start", "duration"} <= set(push.variables):
+            raise SystemProblems([f"{sc.path}: push = {sc.push!r}: no component of that name "
+                                  f"with force, t_start and duration in {sc.system}"])
+        if push_force != 0:
+            start, duration = (float(push.parameters.get(n, push.variables[n].start))
+                               for n in ("t_start", "duration"))
+            refusal = push_window_refusal(str(sc.path), sc.push, start, duration, stop)
+            if refusal:
+                raise SystemProblems([refusal])
+
+
 def _check_push_window(sc: Scenario, window: tuple[float, float], stop: float) -> list[str]:
     """Refuse a push that starts at or after the stop time (the run would report a push of
     0 N that never happened); warn of one cut short by it. Returns the warnings (printed)."""
     start, end = window[0], window[0] + window[1]
-    if start >= stop:
-        raise SystemProblems([f"{sc.path}: component {sc.push}: the push window t_start = "
-                              f"{start:g} s to {end:g} s starts at or after the stop time "
-                              f"{stop:g} s: nothing would push (give a stop time after "
-                              f"{end:g} s)"])
+    refusal = push_window_refusal(str(sc.path), sc.push, start, window[1], stop)
+    if refusal:
+        raise SystemProblems([refusal])
     if end > stop:
         text = (f"{sc.path}: component {sc.push}: the push window {start:g}-{end:g} s ends after "
                 f"the stop time {stop:g} s: only {stop - start:g} s of the push is applied")
@@ -259,6 +343,13 @@ def run_trials(names: list[str], out_dir: Path, replace: Mapping[str, str] | Non
     if clash:
         raise SystemProblems([f"two trials named {n!r} (the file's name is the trial's): "
                               "rename one" for n in clash])
+    for sc in scenarios:  # every trial's own checks before any trial runs
+        try:
+            check_scenario(sc, replace, stop_time, push_force)
+        except SystemProblems as e:
+            problems += e.problems
+    if problems:
+        raise SystemProblems(problems)
     out_dir.mkdir(parents=True, exist_ok=True)
     metrics_file = out_dir / "metrics.json"
     metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {}
@@ -299,4 +390,4 @@ def _summary(m: dict) -> str:
     keys = ("fallen", "zmp_rms_error_m", "cop_rms_error_m", "push_force_n", "theta_max_rad",
             "time_of_fall_s", "capacity_without_loop_n", "capacity_with_loop_n")
     return ", ".join(f"{k} {m[k]:.4g}" if isinstance(m[k], float) else f"{k} {m[k]}"
-                     for k in keys if k in m)
+                     for k in keys if m.get(k) is not None)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import itertools
+import json
 import logging
 import math
 import shutil
@@ -35,7 +36,7 @@ from orchestrator.bisection import Bracket, check_tolerance
 from orchestrator.errors import SystemProblems
 from orchestrator.master import Master
 from orchestrator.pack import pack
-from orchestrator.system import load_system, parse_value
+from orchestrator.system import System, load_system, parse_value
 
 if TYPE_CHECKING:
     from distributed import Client, LocalCluster, Worker
@@ -43,6 +44,7 @@ if TYPE_CHECKING:
 
 RESULT_COLUMNS = ["fallen", "theta_max_rad", "theta_final_rad", "time_of_fall_s",
                   "zmp_rms_error_m", "wall_s", "error"]
+SCHEDULER_TIMEOUT_S = 5.0  # how long to try to reach a --scheduler before refusing it (s)
 FINAL_WINDOW_S = 1.0  # theta_final_rad: max |theta| over this last stretch of a run (s)
 
 
@@ -199,6 +201,30 @@ def _key(case: dict, names: Sequence[str]) -> tuple:
     return tuple(repr(float(case[n])) for n in names)
 
 
+def push_window_problems(system: System, target: str, varied: dict[str, list[float]],
+                         stop_time: float) -> list[str]:
+    """For --find-max on a push's force: refuse each push start (varied, or as the system
+    sets it) at or after the stop time, as a scenario does (scenario.push_window_refusal);
+    every run would hold and the capacity would be the top of the range."""
+    from orchestrator.scenario import push_window_refusal
+
+    comp_name, _, var = target.partition(".")
+    comp = system.components.get(comp_name)
+    if comp is None or var != "force" or not {"t_start", "duration"} <= set(comp.variables):
+        return []
+
+    def values(name: str) -> list[float]:
+        full = f"{comp_name}.{name}"
+        if full in varied:
+            return [float(v) for v in varied[full]]
+        return [float(comp.parameters.get(name, comp.variables[name].start))]
+
+    duration = min(values("duration"))
+    refusals = [push_window_refusal(f"--find-max {target}", comp_name, start, duration,
+                                    stop_time) for start in sorted(set(values("t_start")))]
+    return [r for r in refusals if r]
+
+
 def spec_for(system: str | Path, parameter_sets: Sequence[str | Path] = (),
              sets: dict[str, str] | None = None, stop_time: float = 10.0,
              step: float = 0.01) -> SweepSpec:
@@ -211,7 +237,8 @@ def spec_for(system: str | Path, parameter_sets: Sequence[str | Path] = (),
         data = system.read_bytes()
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            data = pack(system, Path(tmp) / "system.ssp").read_bytes()
+            # its FMUs were loaded and checked above, wherever they are
+            data = pack(system, Path(tmp) / "system.ssp", root="/").read_bytes()
     return SweepSpec(data, tuple((str(p), Path(p).read_bytes()) for p in parameter_sets),
                      tuple(sorted((sets or {}).items())), stop_time, step)
 
@@ -234,9 +261,34 @@ class Sweep:
         return [dict(zip(self.names, values, strict=True))
                 for values in itertools.product(*[v for _, v in self.varies])]
 
+    def settings(self) -> dict:
+        """What the table's rows depend on besides the varied values, as its sidecar
+        (<output>.json) records them: a table is only continued with the same."""
+        return {"sweep_digest": self.spec.digest, "stop_time": self.spec.stop_time,
+                "step": self.spec.step, "parameter_sets": [n for n, _ in self.spec.parameter_sets],
+                "set": dict(self.spec.sets), "varied": self.names}
+
+    def check_output(self) -> None:
+        """Refuse to continue a table written with other settings (or with no record)."""
+        sidecar = self.output.with_suffix(".json")
+        try:
+            old = json.loads(sidecar.read_text())
+        except (OSError, ValueError):
+            raise SystemProblems([f"{self.output}: exists without a readable record of its "
+                                  f"settings ({sidecar}), so its rows may be of another "
+                                  "sweep; use another --output"]) from None
+        new = self.settings()
+        if old.get("sweep_digest") != new["sweep_digest"]:
+            differ = [k for k in ("stop_time", "step", "parameter_sets", "set")
+                      if old.get(k) != new[k]] or ["the system or its parameter sets' contents"]
+            raise SystemProblems([f"{self.output}: was written by a sweep with other settings "
+                                  f"({', '.join(differ)}: {sidecar}); its rows do not apply; "
+                                  "use another --output"])
+
     def _done(self) -> set[tuple]:
         if not self.output or not self.output.exists():
             return set()
+        self.check_output()
         with open(self.output, newline="") as f:
             reader = csv.DictReader(f)
             if reader.fieldnames is None or not set(self.names) <= set(reader.fieldnames):
@@ -258,6 +310,11 @@ class Sweep:
         if self.output:
             new = not self.output.exists()
             self.output.parent.mkdir(parents=True, exist_ok=True)
+            if new:
+                from orchestrator.paths import replace_whole
+
+                with replace_whole(self.output.with_suffix(".json")) as tmp:
+                    tmp.write_text(json.dumps(self.settings(), indent=2) + "\n")
             f = open(self.output, "a", newline="")
             writer = csv.DictWriter(f, fieldnames=self.names + RESULT_COLUMNS)
             if new:
@@ -302,7 +359,8 @@ class Sweep:
 def _progress(total: int, enabled: bool) -> tqdm:
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="case", disable=not enabled, smoothing=0.1,
+    # disable=None: only on a terminal (a log file gets no bar)
+    return tqdm(total=total, unit="case", disable=None if enabled else True, smoothing=0.1,
                 desc="sweep", dynamic_ncols=True)
 
 
@@ -615,7 +673,12 @@ def start_client(workers: int | None, scheduler: str | None,
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        try:
+            return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S), None
+        except (OSError, TimeoutError, ValueError) as e:
+            raise SystemProblems([f"--scheduler {scheduler}: cannot connect within "
+                                  f"{SCHEDULER_TIMEOUT_S:g} s ({type(e).__name__}: "
+                                  f"{str(e).splitlines()[0] if str(e) else ''})"]) from None
     import os
 
     import dask

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import shutil
-import tempfile
 import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -24,10 +23,10 @@ from fmpy.model_description import ModelDescription, ModelVariable
 from fmpy.ssp.ssd import Component as SsdComponent
 from fmpy.ssp.ssd import SystemStructureDescription, read_ssd, read_ssv
 
-from orchestrator.errors import HostileInput, SystemProblems
+from orchestrator.errors import HostileInput, SystemProblems, WriteFailed
 from orchestrator.fmi3 import scalar_description
-from orchestrator.instance import Value, base_type, model_description
-from orchestrator.safety import check_fmu, check_xml, safe_extract
+from orchestrator.instance import Value, base_type, extract_to_temporary, model_description
+from orchestrator.safety import check_fmu, check_xml
 
 __all__ = ["Component", "Connection", "Port", "System", "Value", "base_type", "load_system",
            "parse_value"]
@@ -59,6 +58,11 @@ class Component:
     model_description: ModelDescription
     connectors: list[str]  # connector names declared in the SSD, in order
     parameters: dict[str, Value] = field(default_factory=dict)
+    origin: str = ""  # where the FMU comes from, for users: "a.ssp: resources/X.fmu" or a path
+
+    def __post_init__(self) -> None:
+        """Name the FMU by its own path unless an origin is given."""
+        self.origin = self.origin or str(self.fmu)
 
     @property
     def variables(self) -> dict[str, ModelVariable]:
@@ -94,6 +98,8 @@ class System:
     connections: list[Connection]
     warnings: list[str]
     workdir: Path | None = None  # extraction folder of an .ssp, removed by close()
+    parameter_sets: list[str] = field(default_factory=list)  # the .ssv files applied, in order
+    sets: dict[str, str | Value] = field(default_factory=dict)  # the values applied after them
 
     def close(self) -> None:
         """Remove the extracted archive, if any."""
@@ -143,6 +149,11 @@ def parse_value(variable: ModelVariable, text: str | Value, where: str) -> Value
     60
     """
     value = _convert(variable, text, where)
+    if variable.type == "Enumeration" and variable.declaredType is not None:
+        items = {int(i.value): i.name for i in variable.declaredType.items}
+        if items and value not in items:
+            raise ValueError(f"{where}: {text!r} is not an item of {variable.declaredType.name}"
+                             f" ({', '.join(f'{v} {n}' for v, n in sorted(items.items()))})")
     if not isinstance(value, bool):
         lo, hi = (None if b is None else float(b) for b in (variable.min, variable.max))
         if (lo is not None and value < lo) or (hi is not None and value > hi):
@@ -150,6 +161,10 @@ def parse_value(variable: ModelVariable, text: str | Value, where: str) -> Value
                              f"[{lo if lo is not None else '-inf'}, "
                              f"{hi if hi is not None else 'inf'}]")
     return value
+
+
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+"""The range of an FMI 2.0 Integer (fmi2Integer is a C int): a value past it would wrap."""
 
 
 def _convert(variable: ModelVariable, text: str | Value, where: str) -> Value:
@@ -165,10 +180,13 @@ def _convert(variable: ModelVariable, text: str | Value, where: str) -> Value:
                 items = {i.name: int(i.value) for i in variable.declaredType.items}
                 if text in items:
                     return items[text]
-            f = float(text)
-            if f != int(f):
+            if isinstance(text, bool):
                 raise ValueError
-            return int(f)
+            f = float(text)
+            i = int(text) if isinstance(text, int) else int(f)
+            if f != i or not INT32_MIN <= i <= INT32_MAX:  # fmi2Integer is a 32-bit int
+                raise ValueError
+            return i
         if kind == "Boolean":
             if isinstance(text, bool):
                 return text
@@ -180,15 +198,27 @@ def _convert(variable: ModelVariable, text: str | Value, where: str) -> Value:
             raise ValueError
     except (TypeError, ValueError, OverflowError):
         pass
+    if kind == "Integer" and _is_number(text):
+        raise ValueError(f"{where}: {text!r} is not a valid {variable.type} value (a whole "
+                         f"number from {INT32_MIN} to {INT32_MAX})")
     raise ValueError(f"{where}: {text!r} is not a valid {variable.type} value")
+
+
+def _is_number(text: object) -> bool:
+    try:
+        float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+    return not isinstance(text, bool)
 
 
 def _open_ssd(path: Path) -> tuple[SystemStructureDescription, Path, Path | None]:
     """(fmpy SystemStructureDescription, folder the sources are relative to, extraction dir)."""
     if path.suffix.lower() == ".ssp":
-        workdir = Path(tempfile.mkdtemp(prefix="ssp-"))
+        if not zipfile.is_zipfile(path):
+            raise SystemProblems([f"{path}: not an SSP archive (not a zip file)"])
+        workdir = extract_to_temporary(path, "the system", prefix="ssp-")
         try:
-            safe_extract(path, workdir)
             with zipfile.ZipFile(path) as zf:  # every SSP file FMPy may parse from the archive
                 for name in zf.namelist():
                     if Path(name).suffix.lower() in (".ssd", ".ssv", ".ssm", ".ssb"):
@@ -213,11 +243,13 @@ def _read(path: Path) -> tuple[System, SystemStructureDescription, Path]:
     Returns an empty System, the SSD and the folder its sources are relative to; raises
     SystemProblems.
     """
+    if path.is_dir():
+        raise SystemProblems([f"{path}: is a folder; give an .ssp archive or an .ssd file"])
     if not path.is_file():
         raise SystemProblems([f"{path}: no such file"])
     try:
         ssd, base, workdir = _open_ssd(path)
-    except SystemProblems:  # refused as hostile: its lines already name file and entry
+    except (SystemProblems, WriteFailed):  # hostile, or no room: the lines name the file
         raise
     except Exception as e:  # XML syntax, schema, zip: FMPy and lxml say what
         lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
@@ -271,7 +303,11 @@ def load_system(path: str | Path, parameter_sets: Sequence[str | Path] = (),
     ...     list(system.components)
     ['gait', 'com', 'am', 'push', 'plant']
     """
+    if isinstance(parameter_sets, (str, Path)):  # one file, not a sequence of characters
+        parameter_sets = [parameter_sets]
     system, ssd, base = _read(Path(path))
+    system.parameter_sets = [str(p) for p in parameter_sets]
+    system.sets = dict(sets or {})
     try:
         problems, unloaded = _read_components(system, ssd, base, dict(replace or {}))
         problems += _parameterise(system, parameter_sets, sets or {})
@@ -279,6 +315,8 @@ def load_system(path: str | Path, parameter_sets: Sequence[str | Path] = (),
     except BaseException:
         system.close()
         raise
+    if not problems and not system.components:
+        problems.append(f"{system.source}: the system has no components: nothing to run")
     if problems:
         system.close()
         raise SystemProblems(problems)
@@ -304,13 +342,20 @@ def _read_components(system: System, ssd: SystemStructureDescription, base: Path
         if name in system.components:
             problems.append(f"{system.source}: component {name}: duplicate component name")
             continue
-        fmu = Path(replace.pop(name)) if name in replace else base / element.source
+        if name in replace:
+            fmu = Path(replace.pop(name))
+            origin = str(fmu)
+        else:
+            fmu = base / element.source
+            origin = (f"{system.source}: {element.source}" if system.workdir is not None
+                      else str(fmu))
         md, why = _model_description(fmu)
         if md is None:
-            problems += [f"{system.source}: component {name}: {w}" for w in why]
+            problems += [f"{system.source}: component {name}: "
+                         f"{w.replace(str(fmu), origin)}" for w in why]
             unloaded.add(name)
             continue
-        comp = Component(name, fmu, md, [c.name for c in element.connectors])
+        comp = Component(name, fmu, md, [c.name for c in element.connectors], origin=origin)
         for binding in element.parameterBindings:
             for pset in binding.parameterValues:
                 for p in pset.parameters:
@@ -356,7 +401,7 @@ def _parameterise(system: System, parameter_sets: Sequence[str | Path],
             problems += e.problems
             continue
         except Exception as e:
-            problems.append(f"{pset_file}: {str(e).strip()}")
+            problems += _ssv_problems(pset_file, e)
             continue
         assignments += [(str(pset_file), p.name, p.value) for p in pset.parameters]
     assignments += [("--set", k, v) for k, v in sets.items()]
@@ -396,6 +441,22 @@ def _assign(system: System, origin: str, full: str, value: str | Value) -> str |
     except ValueError as e:
         return str(e)
     return None
+
+
+def _ssv_problems(path: str | Path, e: Exception) -> list[str]:
+    """List FMPy's error reading a parameter set, one line each, naming the .ssv.
+
+    FMPy's own message names SystemStructure.ssd whatever the file.
+    """
+    if Path(path).is_dir():
+        return [f"{path}: is a folder, not a parameter set (.ssv)"]
+    if not Path(path).exists():
+        return [f"{path}: no such file"]
+    lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
+    if len(lines) > 1 and lines[0].startswith("Failed to validate"):
+        return [f"{path}: fails the SSP 1.0 schema: {ln}" for ln in lines[1:]]
+    return [f"{path}: not a readable parameter set ({ln})"
+            for ln in lines or [type(e).__name__]]
 
 
 def _undriven(system: System) -> list[str]:

@@ -386,3 +386,520 @@ def test_help_says_an_existing_output_is_overwritten(capsys: pytest.CaptureFixtu
         cli(["run", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "existing files are overwritten" in text
+
+
+# ============================================================================================
+# Issue 28: a newcomer's first hour, and 300 bad inputs. One test (or more) per kind; each
+# refusal comes before the first step, so these run no long simulation.
+# ============================================================================================
+
+PUSH_STANDING = ROOT / "ssp" / "parameters" / "push_standing.ssv"
+
+
+def _child(argv: list[str], tmp: Path, timeout: float = 120) -> tuple[int, str, str]:
+    """python -m orchestrator ARGV in a child with TMPDIR = tmp; (exit, stdout, stderr)."""
+    proc = cli_process(argv, tmp)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    finally:
+        proc.kill()
+    return proc.returncode, out, err
+
+
+# 28.1 silent wrong results, lost or overwritten data ----------------------------------------
+
+@pytest.mark.parametrize("value", ["4294967298", "1e20", "-2147483649", "2.5"])
+def test_28_an_integer_past_32_bits_is_refused(value: str, capsys: pytest.CaptureFixture) -> None:
+    """fmi2Integer is a C int: 4294967298 used to wrap to 2 (half_sine), 1e20 to 1661992960."""
+    [line] = errors_of(["run", str(CONTROLLERS), "--set", f"push.shape={value}"], capsys)
+    assert line.startswith("error: --set: push.shape: ") and repr(value) in line
+
+
+def test_28_an_enumeration_outside_its_items_is_refused(capsys: pytest.CaptureFixture) -> None:
+    [line] = errors_of(["run", str(CONTROLLERS), "--set", "push.shape=7"], capsys)
+    assert "push.shape: '7' is not an item of" in line
+
+
+def _ssp_copy(tmp_path: Path) -> tuple[Path, bytes]:
+    ssp = tmp_path / "c.ssp"
+    ssp.write_bytes(CONTROLLERS.read_bytes())
+    return ssp, ssp.read_bytes()
+
+
+@pytest.mark.parametrize("case", ["sidecar", "system", "animate", "parameter-set"])
+def test_28_an_output_that_would_overwrite_an_input_or_output_is_refused(
+        case: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    ssp, original = _ssp_copy(tmp_path)
+    ssv = tmp_path / "p.ssv"
+    ssv.write_bytes(PUSH_STANDING.read_bytes())
+    argv = {"sidecar": ["--output", str(tmp_path / "r.json")],
+            "system": ["--output", str(ssp)],
+            "animate": ["--output", str(tmp_path / "a.gif"), "--animate", str(tmp_path / "a.gif")],
+            "parameter-set": ["--parameter-set", str(ssv), "--output", str(ssv)]}[case]
+    lines = errors_of(["run", str(ssp), "--stop-time", "0.1", *argv], capsys)
+    assert any("the same file" in ln or "would overwrite" in ln for ln in lines), lines
+    assert ssp.read_bytes() == original and ssv.read_bytes() == PUSH_STANDING.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.ssp", "p.ssv"]
+
+
+def test_28_sweep_output_and_plot_must_differ(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture) -> None:
+    m = tmp_path / "m.png"
+    [line] = errors_of(["sweep", str(WALK), "--vary", "push.force=0,1", "--output", str(m),
+                        "--plot", str(m)], capsys)
+    assert "the same file" in line and not m.exists()
+
+
+@pytest.mark.parametrize("argv", [["sweep", str(WALK), "--vary", "push.force=0,1",
+                                   "--output", "/dev/full"],
+                                  ["run", str(CONTROLLERS), "--plot", "/dev/full"],
+                                  ["run", str(CONTROLLERS), "--output", "/tmp"]])
+def test_28_an_output_that_is_not_a_regular_file_is_refused(
+        argv: list[str], capsys: pytest.CaptureFixture) -> None:
+    """sweep --output /dev/full read /dev/full as a table to resume, without end."""
+    lines = errors_of(argv, capsys)
+    assert any(f"{argv[-2]} {argv[-1]}: is " in ln and ("not a regular file" in ln
+                                                        or "a folder" in ln) for ln in lines)
+
+
+def test_28_an_output_under_a_file_is_refused(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture) -> None:
+    afile = tmp_path / "f"
+    afile.write_text("x")
+    [line] = errors_of(["run", str(CONTROLLERS), "--output", str(afile / "r.csv")], capsys)
+    assert line == f"error: --output {afile / 'r.csv'}: {afile} is a file, not a folder"
+
+
+def test_28_a_sweep_is_continued_only_with_its_own_settings(tmp_path: Path) -> None:
+    """A table written with another stop time (or parameter sets) used to be reused; its bar
+    goes to stderr only on a terminal."""
+    out = tmp_path / "s.csv"
+    base = ["sweep", str(WALK), "--vary", "push.force=0,1", "--workers", "1", "--output",
+            str(out)]
+    code, stdout, err = _child([*base, "--stop-time", "0.1"], tmp_path)
+    assert code == 0 and "2 cases, 0 failed" in stdout, err
+    assert "sweep:" not in err and "case/s" not in err  # no progress bar into a pipe
+    table = out.read_text()
+    for other in (["--stop-time", "0.2"], ["--stop-time", "0.1", "--parameter-set",
+                                            str(PUSH_STANDING)]):
+        code, _, err = _child([*base, *other], tmp_path)
+        assert code == 2 and "Traceback" not in err, err
+        assert f"error: {out}: was written by a sweep with other settings" in err
+    assert out.read_text() == table
+    out.with_suffix(".json").unlink()  # a table with no record of its settings
+    code, _, err = _child([*base, "--stop-time", "0.1"], tmp_path)
+    assert code == 2 and "without a readable record of its settings" in err
+
+
+def test_28_find_max_refuses_a_push_after_the_stop_time(capsys: pytest.CaptureFixture) -> None:
+    """push_standing.ssv pushes at 5..6 s: to 3 s every run holds, the capacity was 60 N."""
+    [line] = errors_of(["sweep", str(WALK), "--parameter-set", str(PUSH_STANDING), "--vary",
+                        "push.force=0:60:2", "--find-max", "push.force", "--stop-time", "3"],
+                       capsys)
+    assert "component push: the push window t_start = 5 s" in line and "stop time 3 s" in line
+
+
+@pytest.mark.parametrize("vary, expected", [("am.enabled=0.5,1", "am.enabled: 0.5"),
+                                            ("push.shape=1,7", "is not an item of"),
+                                            ("push.shape=1.5", "push.shape: 1.5")])
+def test_28_vary_values_of_the_wrong_type_are_refused(vary: str, expected: str,
+                                                      capsys: pytest.CaptureFixture) -> None:
+    [line] = errors_of(["sweep", str(WALK), "--vary", vary], capsys)
+    assert line.startswith(f"error: --vary {vary.split('=')[0]}") and expected in line
+
+
+@pytest.mark.parametrize("extra, key", [('loop_on = "false"', "loop_on"),
+                                        ("stop_time = [1]", "stop_time"),
+                                        ('stop_time = "ten"', "stop_time"),
+                                        ("system = 5", "system"),
+                                        ("parameter_sets = [1]", "parameter_sets"),
+                                        ("parameter_sets = \"a.ssv\"", "parameter_sets"),
+                                        ("set = 5", "set"),
+                                        ("force_range = [40, 0]", "force_range"),
+                                        ("tolerance = -1", "tolerance")])
+def test_28_a_trial_file_value_of_the_wrong_type_is_refused(
+        extra: str, key: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """loop_on = "false" used to run with the loop on; the others gave tracebacks."""
+    spec = trial_copy("fig7", tmp_path).read_text()
+    lines = [ln for ln in spec.splitlines() if not ln.startswith(f"{key} =")]
+    path = tmp_path / "t.toml"
+    path.write_text("\n".join([*lines, extra]) + "\n")
+    [line] = errors_of(["scenario", str(path), "--output-dir", str(tmp_path / "out")], capsys)
+    assert line.startswith(f"error: {path}: {key} = ")
+    assert not (tmp_path / "out").exists()
+
+
+def test_28_a_trial_whose_fall_is_no_output_is_refused(tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    path = trial_copy("fig7", tmp_path, 'fall = "plant.nope"\n')
+    spec = path.read_text().replace('fall = "plant.fallen"\n', "")
+    path.write_text(spec)
+    [line] = errors_of(["scenario", str(path), "--push-force", "3", "--output-dir",
+                        str(tmp_path / "out")], capsys)
+    assert f"{path}: fall = 'plant.nope'" in line and "not an output" in line
+    assert not (tmp_path / "out").exists()
+
+
+def _fmu_sources(ssd: Path, sources: dict[str, str]) -> Path:
+    from tests.ssd_helpers import write_ssd
+
+    write_ssd(ssd, {"push": "Push"}, [])
+    text = ssd.read_text()
+    for old, new in sources.items():
+        text = text.replace(old, new)
+    ssd.write_text(text)
+    return ssd
+
+
+def test_28_pack_refuses_a_source_outside_its_root(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture) -> None:
+    """An .ssd naming /etc/passwd packed it into the archive."""
+    ssd = _fmu_sources(tmp_path / "evil.ssd", {str(ROOT / "fmus" / "Push.fmu"): "/etc/passwd"})
+    lines = errors_of(["pack", str(ssd), "--out", str(tmp_path / "out"), "--root",
+                       str(tmp_path)], capsys)
+    assert any("source /etc/passwd: refused" in ln and "outside" in ln for ln in lines)
+    assert not (tmp_path / "out").exists()
+    inside = _fmu_sources(tmp_path / "text.ssd", {str(ROOT / "fmus" / "Push.fmu"):
+                                                   str(tmp_path / "evil.ssd")})
+    [line] = errors_of(["pack", str(inside), "--out", str(tmp_path / "out"), "--root",
+                        str(tmp_path)], capsys)
+    assert "is not an FMU" in line
+
+
+def test_28_pack_refuses_two_systems_of_one_stem(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture) -> None:
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    one = _fmu_sources(tmp_path / "a" / "s.ssd", {})
+    two = _fmu_sources(tmp_path / "b" / "s.ssd", {})
+    [line] = errors_of(["pack", str(one), str(two), "--out", str(tmp_path / "out"),
+                        "--root", "/"], capsys)
+    assert "both would be packed into" in line and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", ["diagram", "pack"])
+def test_28_diagram_and_pack_refuse_a_doctype(command: str, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture) -> None:
+    """An internal entity used to be expanded into their output."""
+    text = (ROOT / "ssp" / "walk_mpc.ssd").read_text()
+    head, sep, rest = text.partition("?>")
+    ssd = tmp_path / "dtd.ssd"
+    ssd.write_text(head + sep + '\n<!DOCTYPE x [<!ENTITY e "EXPANDED">]>' + rest.replace(
+        'name="gait"', 'name="&e;"', 1))
+    argv = (["diagram", str(ssd), "-o", str(tmp_path / "d.svg")] if command == "diagram"
+            else ["pack", str(ssd), "--out", str(tmp_path / "out"), "--root", "/"])
+    [line] = errors_of(argv, capsys)
+    assert "refused, it has a DOCTYPE declaration with entity declarations" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dtd.ssd"]
+
+
+# 28.2 late refusals: everything checkable before the first step --------------------------
+
+@pytest.mark.parametrize("argv, expected", [
+    (["--plot", "r.xyz"], "--plot r.xyz: matplotlib writes"),
+    (["--plot", "r.png", "--plot-variable", "com.nope"], "--plot-variable com.nope: not a "),
+    (["--animate", "r.png"], "r.png: write a .gif, .mp4 or .html"),
+    (["--animate", "r.gif", "--speed", "0"], "--speed 0: must be a number > 0"),
+    (["--animate", "r.gif", "--speed", "1e-6"], "frames"),
+])
+def test_28_plot_and_animation_options_are_checked_before_the_run(
+        argv: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """They used to be refused after the whole run (and a run without --output lost it)."""
+    monkeypatch.chdir(tmp_path)
+    lines = errors_of(["run", str(WALK), "--output", "r.csv", *argv], capsys)
+    assert any(expected in ln for ln in lines), lines
+    assert not (tmp_path / "r.csv").exists()  # no step was taken
+
+
+def test_28_a_plot_into_a_new_folder_is_written(tmp_path: Path) -> None:
+    target = tmp_path / "new" / "deeper" / "r.png"
+    assert cli(["run", str(CONTROLLERS), "--stop-time", "0.1", "--plot", str(target)]) == 0
+    assert target.read_bytes().startswith(b"\x89PNG")
+    assert [p.name for p in target.parent.iterdir()] == ["r.png"]  # no temporary left
+
+
+def test_28_scenario_all_checks_every_trial_before_running_any(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """`scenario all --stop-time 2` ran two trials, then refused the third."""
+    lines = errors_of(["scenario", "all", "--stop-time", "2", "--output-dir",
+                       str(tmp_path / "out")], capsys)
+    assert lines and all("starts at or after the stop time 2 s" in ln for ln in lines)
+    assert not (tmp_path / "out").exists()
+
+
+# 28.3 tracebacks and misleading messages -----------------------------------------------------
+
+def _broken_push(tmp_path: Path, how: str) -> Path:
+    """fmus/Push.fmu with a wrong GUID, without binaries/, or with a garbage binary."""
+    import zipfile
+
+    src, dst = ROOT / "fmus" / "Push.fmu", tmp_path / f"{how}.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info)
+            if how == "guid" and info.filename == "modelDescription.xml":
+                data = data.replace(b'guid="{', b'guid="{0', 1)
+            if how == "nobinaries" and info.filename.startswith("binaries/"):
+                continue
+            if how == "garbage" and info.filename.endswith(".so"):
+                data = b"\x7fELF garbage" * 100
+            zout.writestr(info, data)
+    return dst
+
+
+@pytest.mark.parametrize("how", ["guid", "nobinaries", "garbage"])
+def test_28_an_fmu_that_cannot_be_instantiated_is_one_line_and_leaves_nothing(
+        how: str, tmp_path: Path) -> None:
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    fmu = _broken_push(tmp_path, how)
+    code, _, err = _child(["run", str(CONTROLLERS), "--stop-time", "0.1", "--replace",
+                           f"push={fmu}"], tmp)
+    assert code == 2 and "Traceback" not in err, err
+    [line] = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert f"component push: {fmu}: could not load or instantiate the FMU" in line
+    assert list(tmp.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["--stop-time", "1e308"], "more than the limit"),
+    (["--step", "1e-320"], "more than the limit"),
+    (["--stop-time", "inf"], "stop time inf: must be a finite number of seconds"),
+    (["--stop-time", "nan"], "stop time nan: must be a finite number of seconds"),
+])
+def test_28_times_that_overflow_are_refused(argv: list[str], expected: str,
+                                            capsys: pytest.CaptureFixture) -> None:
+    [line] = errors_of(["run", str(CONTROLLERS), *argv], capsys)
+    assert expected in line
+
+
+@pytest.mark.parametrize("content", [b"", b"<not xml", b"PK\x03\x04garbage", b"<a/>"])
+@pytest.mark.parametrize("command", ["diagram", "pack"])
+def test_28_diagram_and_pack_of_a_bad_file_is_one_line(command: str, content: bytes,
+                                                       tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    bad = tmp_path / ("bad.ssp" if content.startswith(b"PK") else "bad.ssd")
+    bad.write_bytes(content)
+    argv = (["diagram", str(bad), "-o", str(tmp_path / "d.svg")] if command == "diagram"
+            else ["pack", str(bad), "--out", str(tmp_path / "out")])
+    [line] = errors_of(argv, capsys)
+    assert str(bad) in line
+
+
+def test_28_an_ssp_without_an_ssd_is_one_line(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture) -> None:
+    import zipfile
+
+    bad = tmp_path / "empty.ssp"
+    with zipfile.ZipFile(bad, "w") as zf:
+        zf.writestr("readme.txt", "x")
+    [line] = errors_of(["diagram", str(bad), "-o", str(tmp_path / "d.svg")], capsys)
+    assert line == f"error: {bad}: not an SSP archive (no SystemStructure.ssd)"
+
+
+def _results_csv(path: Path, rows: str) -> Path:
+    from orchestrator.animate import required_columns
+
+    path.write_text(",".join(["time", *required_columns()]) + "\n" + rows)
+    return path
+
+
+@pytest.mark.parametrize("kind, expected", [
+    ("binary", "not a results CSV"),
+    ("nan", "non-finite values in column(s) time"),
+    ("reversed", "time runs backwards at line 3 (t = 0.5 s after 1 s)"),
+    ("header", "no rows"),
+])
+def test_28_animate_refuses_a_bad_csv_in_one_line(kind: str, expected: str, tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture) -> None:
+    n = 15  # the required columns
+    row = ",".join(["0"] * n)
+    path = tmp_path / "r.csv"
+    if kind == "binary":
+        path.write_bytes(b"\xff\xfe\x00\x01" * 100)
+    else:
+        rows = {"nan": f"nan,{row}\nnan,{row}\n", "reversed": f"1,{row}\n0.5,{row}\n",
+                "header": ""}[kind]
+        _results_csv(path, rows)
+    [line] = errors_of(["animate", str(path), "-o", str(tmp_path / "a.gif")], capsys)
+    assert str(path) in line and expected in line
+    assert not (tmp_path / "a.gif").exists()
+
+
+@pytest.mark.parametrize("argv, expected", [(["--speed", "1e-6"], "NAO_COSIM_MAX_FRAMES"),
+                                            (["--fps", "1e9"], "--fps 1e+09: must be > 0")])
+def test_28_animate_frames_have_a_limit(argv: list[str], expected: str, tmp_path: Path,
+                                        capsys: pytest.CaptureFixture) -> None:
+    """--speed 1e-6 grew to 23.8 GB; --fps 1e9 raised MemoryError."""
+    path = _results_csv(tmp_path / "r.csv", "".join(f"{t / 100},{','.join(['0'] * 15)}\n"
+                                                     for t in range(1001)))
+    [line] = errors_of(["animate", str(path), "-o", str(tmp_path / "a.gif"), *argv], capsys)
+    assert expected in line
+
+
+def test_28_ssv_errors_name_the_ssv(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    ssv = tmp_path / "bad.ssv"
+    ssv.write_text(PUSH_STANDING.read_text().replace("<ssv:Parameters>",
+                                                     "<ssv:Bogus/><ssv:Parameters>", 1))
+    lines = errors_of(["run", str(CONTROLLERS), "--parameter-set", str(ssv)], capsys)
+    assert lines and all(ln.startswith(f"error: {ssv}: ") for ln in lines)
+    assert not any("SystemStructure.ssd" in ln for ln in lines)
+
+
+def test_28_a_folder_as_the_system_is_named_a_folder(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture) -> None:
+    [line] = errors_of(["run", str(tmp_path)], capsys)
+    assert line == f"error: {tmp_path}: is a folder; give an .ssp archive or an .ssd file"
+
+
+def test_28_a_system_without_components_is_refused(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture) -> None:
+    from tests.ssd_helpers import write_ssd
+
+    ssd = write_ssd(tmp_path / "none.ssd", {}, [])
+    ssd.write_text(ssd.read_text().replace("<ssd:Elements></ssd:Elements>", ""))
+    [line] = errors_of(["run", str(ssd)], capsys)
+    assert line == f"error: {ssd}: the system has no components: nothing to run"
+
+
+def test_28_no_room_in_tmpdir_names_the_archive_and_leaves_nothing(tmp_path: Path) -> None:
+    """A file-size limit of 64 kB (as a full disk: the write fails) while extracting."""
+    def limit() -> None:
+        _as_at_a_terminal()
+        resource.setrlimit(resource.RLIMIT_FSIZE, (65536, 65536))
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    proc = cli_process(["run", str(WALK), "--stop-time", "0.1"], tmp, preexec_fn=limit)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1 and "Traceback" not in err, err
+    assert "could not extract into" in err and "(TMPDIR): File too large" in err
+    assert list(tmp.iterdir()) == []
+
+
+def test_28_ctrl_c_at_the_start_gives_no_traceback(tmp_path: Path) -> None:
+    """SIGINT within the first 0.2 s (while NumPy and FMPy are imported) gave a traceback."""
+    for delay in (0.1, 0.2, 0.3):
+        proc = cli_process(["run", str(CONTROLLERS), "--stop-time", "1"], tmp_path)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert "Traceback" not in err, (delay, err)
+        assert proc.returncode in (0, 130, -signal.SIGINT), (delay, proc.returncode, err)
+
+
+def test_28_the_python_api_takes_one_string_as_one_item_and_a_float32_step() -> None:
+    import orchestrator
+
+    r = orchestrator.run(CONTROLLERS, stop_time=0.1, record="com.zmp",
+                         parameter_sets=str(PUSH_STANDING), step=np.float32(0.01))
+    assert r.data.dtype.names == ("time", "com.zmp") and len(r.data) == 11
+    assert r.metadata["master"]["step"] == 0.01
+    assert r.metadata["parameter_sets"] == [str(PUSH_STANDING)]
+
+
+def test_28_stop_on_must_be_a_boolean_or_integer_output() -> None:
+    import orchestrator
+
+    with pytest.raises(SystemProblems, match="stop on com.zmp: a Real output"):
+        orchestrator.run(CONTROLLERS, stop_time=0.1, stop_on="com.zmp")
+
+
+# 28.4 the newcomer's hour ------------------------------------------------------------------
+
+def test_28_info_lists_a_systems_and_an_fmus_variables(capsys: pytest.CaptureFixture) -> None:
+    assert cli(["info", str(WALK), "--set", "push.force=7.5"]) == 0
+    text = capsys.readouterr().out
+    assert f"{WALK}: system " in text and "5 components" in text
+    assert f"  com: Mpc (FMI 2.0) from {WALK}: resources/Mpc.fmu" in text
+    line = next(ln for ln in text.splitlines() if ln.split()[:1] == ["force"])
+    assert "parameter" in line and "Real" in line and "= 7.5" in line
+    assert any(ln.split()[:1] == ["com_vx_meas"] and "<- plant.com_vx " in ln
+               for ln in text.splitlines())
+    assert any(ln.split()[:1] == ["zmp_preview[1..100]"] and "<- gait.zmp_preview[1..100]"
+               in ln for ln in text.splitlines())
+    assert cli(["info", str(ROOT / "fmus" / "Push.fmu")]) == 0
+    text = capsys.readouterr().out
+    assert "Push, FMI 2.0, co-simulation" in text and "push_force" in text
+
+
+def test_28_version_and_help(capsys: pytest.CaptureFixture) -> None:
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit):
+        cli(["--version"])
+    expected = f"python -m orchestrator {version('nao-balance-cosim')}"
+    assert capsys.readouterr().out.strip() == expected
+    with pytest.raises(SystemExit):
+        cli(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "communication step (s) (default: 0.01)" in text and "(default: 10.0)" in text
+    assert "exit codes:" in text and "130 interrupted" in text
+    with pytest.raises(SystemExit):
+        cli(["scenario", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "one of fig5, fig5_preview, fig6," in text
+
+
+def test_28_a_run_without_output_says_its_results_were_not_kept(
+        capsys: pytest.CaptureFixture) -> None:
+    assert cli(["run", str(CONTROLLERS), "--stop-time", "0.1"]) == 0
+    assert "the results were not kept: give --output" in capsys.readouterr().out
+
+
+def test_28_the_sidecar_records_the_archive_parameter_sets_and_set_values(
+        tmp_path: Path) -> None:
+    out = tmp_path / "r.csv"
+    assert cli(["run", str(WALK), "--stop-time", "0.1", "--parameter-set", str(PUSH_STANDING),
+                "--set", "push.force=7.5", "--output", str(out)]) == 0
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["components"]["com"]["fmu"] == f"{WALK}: resources/Mpc.fmu"
+    assert meta["parameter_sets"] == [str(PUSH_STANDING)]
+    assert meta["set"] == {"push.force": "7.5"}
+    times = [ln.split(",", 1)[0] for ln in out.read_text().splitlines()[1:]]
+    assert times[:3] == ["0.0", "0.01", "0.02"] and times[-1] == "0.1"
+    assert all(repr(float(t)) == t for t in times)  # the shortest text that reads back
+
+
+def test_28_the_summary_prints_no_none() -> None:
+    from orchestrator.scenario import _summary
+
+    text = _summary({"fallen": False, "time_of_fall_s": None, "theta_max_rad": 0.1})
+    assert "None" not in text and text == "fallen False, theta_max_rad 0.1"
+
+
+def test_28_the_default_plot_gives_large_signals_their_own_axis() -> None:
+    from orchestrator.plot import plot_groups
+
+    t = np.linspace(0, 1, 5)
+    data = np.array(list(zip(t, 0.01 * t, 100 + 40 * t, 0.1 * t, strict=True)),
+                    dtype=[("time", float), ("plant.com_x", float),
+                           ("plant.normal_force", float), ("plant.theta", float)])
+    assert plot_groups(data) == [["plant.com_x", "plant.theta"], ["plant.normal_force"]]
+
+
+def test_28_scheduler_with_workers_is_refused(capsys: pytest.CaptureFixture) -> None:
+    [line] = errors_of(["sweep", str(WALK), "--vary", "push.force=0,1", "--workers", "2",
+                        "--scheduler", "tcp://127.0.0.1:1"], capsys)
+    assert "--workers 2 with --scheduler tcp://127.0.0.1:1" in line
+
+
+def test_28_an_unreachable_scheduler_is_refused_in_seconds(tmp_path: Path) -> None:
+    """It used to take 30 s of silence; the child's time-out is far above the 5 s."""
+    code, _, err = _child(["sweep", str(WALK), "--vary", "push.force=0,1", "--stop-time",
+                           "0.1", "--scheduler", "tcp://127.0.0.1:1"], tmp_path, timeout=25)
+    assert code == 2 and "Traceback" not in err, err
+    assert "error: --scheduler tcp://127.0.0.1:1: cannot connect within 5 s" in err
+
+
+# 28.5 one table of exit codes ----------------------------------------------------------------
+
+def test_28_the_exit_code_table_in_the_docs_is_the_cli_s() -> None:
+    from orchestrator.__main__ import EXIT_CODES
+
+    text = (ROOT / "docs" / "orchestrator.md").read_text()
+    section = text.split("## Exit codes", 1)[1].split("\n## ", 1)[0]
+    rows = [ln.split("|")[1:3] for ln in section.splitlines() if ln.startswith("| ")
+            and ln.split("|")[1].strip().isdigit()]
+    assert {int(code): meaning.strip() for code, meaning in rows} == EXIT_CODES
