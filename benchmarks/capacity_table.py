@@ -26,7 +26,7 @@ import csv
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from orchestrator.sweep import add_ceilings, find_max, spec_for, start_client
+from orchestrator.sweep import add_ceilings, find_max, governing_ceiling, spec_for, start_client
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -47,13 +47,9 @@ SCAN = 20  # walking: forces scanned below each bisected capacity, from half of 
 
 
 def governing(row: dict) -> float:
-    """The governing ceiling (N) of a find_max row (see the module docstring)."""
-    servo = int(float(row["plant.stance_mode"])) == 0
-    if float(row["am.enabled"]) == 0:
-        flat, rock = float(row["flat_foot_n"]), float(row["rocking_n"])
-    else:
-        flat, rock = float(row["reach_torque_n"]), float(row["rocking_heel_n"])
-    return max(flat, rock) if servo else flat
+    """The governing ceiling (N) of a find_max row (orchestrator.sweep.governing_ceiling)."""
+    return governing_ceiling(row, float(row["am.enabled"]) != 0,
+                             int(float(row["plant.stance_mode"])) == 0)[1]
 
 
 def sweep(key: str, setting: str, client: Client, out_dir: Path) -> list[dict]:

@@ -300,8 +300,16 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
-class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Help that shows each option's default and keeps the epilog's lines."""
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Help that shows each option's default (where it has one) and keeps the epilog's lines."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if default is None or default is False or default == [] or \
+                default is argparse.SUPPRESS or "default" in text or not action.option_strings:
+            return text
+        return f"{text} (default: {default})".lstrip()
 
 
 def parser() -> argparse.ArgumentParser:
@@ -324,9 +332,12 @@ def parser() -> argparse.ArgumentParser:
                    help="communication step (s)")
     r.add_argument("--allow-short-last-step", action="store_true",
                    help="let a step that does not divide the span end with a shorter step")
-    r.add_argument("--parameter-set", action="append", default=[], metavar="FILE.ssv")
-    r.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
-    r.add_argument("--replace", action="append", default=[], metavar="COMP=FILE.fmu")
+    r.add_argument("--parameter-set", action="append", default=[], metavar="FILE.ssv",
+                   help="an SSP parameter set (repeat: applied in order)")
+    r.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="a parameter or input value, after the parameter sets (repeat)")
+    r.add_argument("--replace", action="append", default=[], metavar="COMP=FILE.fmu",
+                   help="swap a component's FMU for another with compatible ports")
     r.add_argument("--master", choices=ALGORITHMS, default="gauss-seidel",
                    help="gauss-seidel (default), jacobi, or jacobi-feedthrough "
                         "(OMSimulator's fixed-step master)")
@@ -340,7 +351,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true",
                    help="no progress bar (on a terminal one appears once a run takes a second)")
     r.add_argument("--plot-variable", dest="plot_variables", action="append", default=[],
-                   metavar="COMP.PORT")
+                   metavar="COMP.PORT", help="plot only these recorded outputs (repeat)")
     r.add_argument("--animate", type=Path, metavar="robot.gif|.mp4|.html",
                    help="also write an animation of the robot (see the animate command)")
     r.add_argument("--speed", type=float, default=1.0,
@@ -382,7 +393,7 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--find-max", metavar="COMP.VAR", help="bisect for the largest value...")
     w.add_argument("--until", default="fallen", help="...for which this does not happen")
     w.add_argument("--tolerance", type=float, default=0.05,
-                   help="relative width of the final bisection interval (default 0.05)")
+                   help="relative width of the final bisection interval")
     w.add_argument("--scan", type=int, default=0, metavar="N",
                    help="with --find-max, also run N values below each capacity and report "
                    "the least that fails (<name>_first_fall): bisection assumes monotonicity")

@@ -21,11 +21,15 @@ def _plt():  # noqa: ANN202 - matplotlib's module
 
 
 def _save(fig: Figure, stem: Path) -> list[Path]:
-    stem.parent.mkdir(parents=True, exist_ok=True)
+    from orchestrator.paths import replace_whole
+
     paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
-    for p in paths:
-        fig.savefig(p, dpi=120)
-    _plt().close(fig)
+    try:
+        for p in paths:
+            with replace_whole(p) as tmp:  # whole or not at all
+                fig.savefig(tmp, dpi=120, format=p.suffix[1:])
+    finally:
+        _plt().close(fig)
     return paths
 
 
@@ -131,6 +135,10 @@ def sweep_map(rows: list[dict], names: list[str], path: Path) -> None:
     axes[0, 0].set_ylabel(y_name)
     fig.suptitle("red: fallen, green: kept its balance")
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from orchestrator.paths import replace_whole
+
+    try:
+        with replace_whole(path) as tmp:  # whole or not at all
+            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lower().lstrip("."))
+    finally:
+        plt.close(fig)

@@ -30,6 +30,7 @@ from orchestrator.bisection import bisect_max
 from orchestrator.errors import SystemProblems
 from orchestrator.master import Master, RunResult
 from orchestrator.metrics import push_metrics, walk_metrics
+from orchestrator.paths import replace_whole
 from orchestrator.system import Value, load_system, parse_value
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "ssp" / "scenarios"
@@ -194,6 +195,23 @@ def capacity(sc: Scenario, loop_on: bool, replace: Mapping[str, str] | None = No
     return lo if found.lo is None else found.lo  # falls at lo: lo; holds at hi: hi
 
 
+def trial_ceilings(sc: Scenario) -> dict | None:
+    """The plant's ceilings on the trial's push (orchestrator.sweep.ceilings: at the robot's
+    state at the push when the gait walks), with "servo_stance"; None for a system without
+    a plant or push component."""
+    from orchestrator import sweep as sw
+
+    sets = {k: str(v) for k, v in sc.sets.items()}
+    with load_system(sc.system, sc.parameter_sets, sets) as s:
+        if not {"plant", "push"} <= set(s.components):
+            return None
+    state = sw.push_state(sc.system, sc.parameter_sets, sets) \
+        if sw._walks(sc.system, sc.parameter_sets, sets) else None
+    ceil = sw.ceilings(sc.system, sc.parameter_sets, sets, state=state)
+    ceil["servo_stance"] = sw.setting_of(sc.system, sc.parameter_sets, sets)[1]
+    return ceil
+
+
 def run_scenario(sc: Scenario, out_dir: Path, replace: Mapping[str, str] | None = None,
                  stop_time: float | None = None, capacities: dict | None = None,
                  push_force: float | None = None,
@@ -221,14 +239,20 @@ def run_scenario(sc: Scenario, out_dir: Path, replace: Mapping[str, str] | None 
                 capacities = {}
             if key not in capacities:
                 capacities[key] = (capacity(sc, False, replace, stop),
-                                   capacity(sc, True, replace, stop))
-            off, on = capacities[key]
+                                   capacity(sc, True, replace, stop), trial_ceilings(sc))
+            off, on, ceil = capacities[key]
             if not on - off > sc.tolerance * (abs(on) + abs(off)):  # beyond both widths
                 raise SystemProblems([f"{sc.path}: with the loop the capacity is {on:.3g} N, "
                                       f"without it {off:.3g} N: no push separates them"])
             sets[f"{sc.push}.force"] = round(0.5 * (off + on), 3)
             extra = {"capacity_without_loop_n": off, "capacity_with_loop_n": on,
                      "push_chosen": "halfway between the two capacities"}
+            if ceil is not None:  # each capacity beside its governing ceiling (sweep.py)
+                from orchestrator.sweep import beside_ceiling
+
+                servo = bool(ceil["servo_stance"])
+                extra |= beside_ceiling(off, ceil, False, servo, "without_loop_")
+                extra |= beside_ceiling(on, ceil, True, servo, "with_loop_")
         elif sc.push_force is not None:
             sets[f"{sc.push}.force"] = float(sc.push_force)
     result = _run(sc, sets, replace, stop, output=folder / "results.csv")
@@ -360,7 +384,8 @@ def run_trials(names: list[str], out_dir: Path, replace: Mapping[str, str] | Non
         metrics[name], data = run_scenario(sc, out_dir, replace, stop_time, capacities,
                                            push_force, animate)
         done[name] = (sc, data)
-        metrics_file.write_text(json.dumps(metrics, indent=2) + "\n")
+        with replace_whole(metrics_file) as tmp:  # whole or not at all
+            tmp.write_text(json.dumps(metrics, indent=2) + "\n")
         print(f"{name}: {_summary(metrics[name])}")
     for name, (sc, data) in done.items():
         if sc.kind == "push" and not sc.loop_on:
@@ -389,5 +414,14 @@ def run_trials(names: list[str], out_dir: Path, replace: Mapping[str, str] | Non
 def _summary(m: dict) -> str:
     keys = ("fallen", "zmp_rms_error_m", "cop_rms_error_m", "push_force_n", "theta_max_rad",
             "time_of_fall_s", "capacity_without_loop_n", "capacity_with_loop_n")
-    return ", ".join(f"{k} {m[k]:.4g}" if isinstance(m[k], float) else f"{k} {m[k]}"
-                     for k in keys if m.get(k) is not None)
+
+    def text(k: str) -> str:
+        v = m[k]
+        out = f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+        side = k.removeprefix("capacity_").removesuffix("_n") + "_"
+        if k.startswith("capacity_") and m.get(f"{side}ratio_governing") is not None:
+            out += (f" ({m[f'{side}ratio_governing']:.2f} x {m[f'{side}governing_ceiling_n']:.3g}"
+                    f" N, {m[f'{side}governing_ceiling']})")
+        return out
+
+    return ", ".join(text(k) for k in keys if m.get(k) is not None)

@@ -626,15 +626,59 @@ def ceilings(system: str | Path, parameter_sets: Sequence[str | Path] = (),
             "impulse_ceiling_ns": capture_point_bound(M, g, z, lever)}
 
 
+GOVERNING = {(False, True): ("flat_foot_n", "rocking_n"), (False, False): ("flat_foot_n",),
+             (True, True): ("reach_torque_n", "rocking_heel_n"), (True, False): ("reach_torque_n",)}
+"""The ceilings that may govern a capacity, by (loop on, servo stance): without the loop the
+CoM is kept where it is (flat-foot bound; with the servo stance also the rocking bound for
+the push's duration), with it the CoM moves back against the tilt (reach-and-ankle-torque
+bound; with the servo stance also rocking with the CoM leaned back). The largest governs."""
+
+
+def governing_ceiling(ceil: dict[str, float], loop_on: bool, servo: bool) -> tuple[str, float]:
+    """The ceiling (its key in `ceilings`' dict, and N) that governs a push capacity."""
+    name = max(GOVERNING[(bool(loop_on), bool(servo))], key=lambda n: float(ceil[n]))
+    return name, float(ceil[name])
+
+
+def beside_ceiling(capacity: float | None, ceil: dict[str, float], loop_on: bool,
+                   servo: bool, prefix: str = "") -> dict[str, float | str | None]:
+    """A capacity (N) with its governing ceiling and their ratio, as the capacity table,
+    the trials and the sweeps report them: {prefix}governing_ceiling (the ceiling's name),
+    {prefix}governing_ceiling_n and {prefix}ratio_governing (None without a capacity)."""
+    name, value = governing_ceiling(ceil, loop_on, servo)
+    return {f"{prefix}governing_ceiling": name, f"{prefix}governing_ceiling_n": value,
+            f"{prefix}ratio_governing": None if capacity is None or value <= 0
+            else capacity / value}
+
+
+def _parameter(system: System, full: str, default: float) -> float:
+    """A parameter's value (component.variable) as the system sets it, else its start."""
+    comp_name, _, var = full.partition(".")
+    comp = system.components.get(comp_name)
+    if comp is None or var not in comp.variables:
+        return default
+    v = comp.parameters.get(var, comp.variables[var].start)
+    return default if v is None else float(parse_value(comp.variables[var], v, full))
+
+
+def setting_of(system: str | Path, parameter_sets: Sequence[str | Path],
+               sets: dict[str, str]) -> tuple[bool, bool]:
+    """(the angular-momentum loop on, the plant's servo stance) as the system sets them."""
+    with load_system(system, parameter_sets, sets) as s:
+        return (_parameter(s, "am.enabled", 0.0) != 0,
+                int(_parameter(s, "plant.stance_mode", 0.0)) == 0)
+
+
 def add_ceilings(rows: list[dict], system: str | Path, parameter_sets: Sequence[str | Path],
                  sets: dict[str, str], target: str) -> None:
     """Add to each find_max row the ceilings for its own varied values (push.duration, a plant
     parameter, the gait) and, when the target is push.force, the capacity's ratio to the
-    flat-foot bound (ratio_flat_foot) and its impulse (capacity_ns, N·s). Where the gait
-    walks (gait.n_steps > 0) the ceilings are taken at the robot's state at the push
-    (push_state)."""
+    flat-foot bound (ratio_flat_foot), its governing ceiling and the ratio to it
+    (beside_ceiling) and its impulse (capacity_ns, N·s). Where the gait walks (gait.n_steps
+    > 0) the ceilings are taken at the robot's state at the push (push_state)."""
     cache: dict[tuple, dict[str, float]] = {}
     states: dict[tuple, dict[str, Any] | None] = {}
+    settings: dict[tuple, tuple[bool, bool]] = {}
     for row in rows:
         own = {k: str(v) for k, v in row.items()  # the row's own varied values
                if "." in k and not k.startswith(target) and isinstance(v, float)}
@@ -648,6 +692,10 @@ def add_ceilings(rows: list[dict], system: str | Path, parameter_sets: Sequence[
             cache[key] = ceilings(system, parameter_sets, own_sets, state=states[skey])
         row.update(cache[key])
         cap = row.get(f"{target}_max")
+        if target == "push.force":
+            if key not in settings:
+                settings[key] = setting_of(system, parameter_sets, {**sets, **own})
+            row.update(beside_ceiling(cap, cache[key], *settings[key]))
         if target == "push.force" and cap is not None:
             row["capacity_ns"] = cap * row["push_duration_s"]
             row["ratio_flat_foot"] = cap / row["flat_foot_n"]

@@ -903,3 +903,49 @@ def test_28_the_exit_code_table_in_the_docs_is_the_cli_s() -> None:
     rows = [ln.split("|")[1:3] for ln in section.splitlines() if ln.startswith("| ")
             and ln.split("|")[1].strip().isdigit()]
     assert {int(code): meaning.strip() for code, meaning in rows} == EXIT_CODES
+
+
+# 28.7 every capacity beside its governing ceiling, from one module -------------------------
+
+CEIL = {"flat_foot_n": 10.0, "rocking_n": 12.0, "reach_torque_n": 20.0, "rocking_heel_n": 25.0}
+
+
+@pytest.mark.parametrize("loop_on, servo, name, value", [
+    (False, True, "rocking_n", 12.0), (False, False, "flat_foot_n", 10.0),
+    (True, True, "rocking_heel_n", 25.0), (True, False, "reach_torque_n", 20.0)])
+def test_28_the_governing_ceiling_follows_the_capacity_tables_rules(
+        loop_on: bool, servo: bool, name: str, value: float) -> None:
+    """The rules of benchmarks/capacity_table.py's docstring: without the loop flat-foot (and
+    with the servo stance rocking for D), with it reach-torque (and rocking leaned back)."""
+    from benchmarks.capacity_table import governing
+    from orchestrator.sweep import beside_ceiling
+
+    got = beside_ceiling(5.0, CEIL, loop_on, servo, "x_")
+    assert got == {"x_governing_ceiling": name, "x_governing_ceiling_n": value,
+                   "x_ratio_governing": 5.0 / value}
+    row = {**{k: str(v) for k, v in CEIL.items()}, "am.enabled": str(float(loop_on)),
+           "plant.stance_mode": "0" if servo else "1"}
+    assert governing(row) == value  # the table's cells come from the same function
+
+
+def test_28_a_trials_summary_gives_each_capacity_its_ceiling_and_ratio() -> None:
+    from orchestrator.scenario import _summary
+    from orchestrator.sweep import beside_ceiling
+
+    m = {"fallen": True, "capacity_without_loop_n": 6.0, "capacity_with_loop_n": 9.0,
+         **beside_ceiling(6.0, CEIL, False, True, "without_loop_"),
+         **beside_ceiling(9.0, CEIL, True, False, "with_loop_")}
+    assert _summary(m) == ("fallen True, capacity_without_loop_n 6 (0.50 x 12 N, rocking_n), "
+                           "capacity_with_loop_n 9 (0.45 x 20 N, reach_torque_n)")
+
+
+def test_28_sweep_rows_give_the_governing_ceiling(tmp_path: Path) -> None:
+    from orchestrator.sweep import add_ceilings
+
+    rows = [{"am.enabled": 0.0, "push.force_max": 5.0, "push.force_falls_at": 6.0},
+            {"am.enabled": 1.0, "push.force_max": 7.0, "push.force_falls_at": 8.0}]
+    add_ceilings(rows, WALK, [PUSH_STANDING], {}, "push.force")
+    off, on = rows  # the plant's default stance is the servo's
+    assert off["governing_ceiling_n"] == max(off["flat_foot_n"], off["rocking_n"])
+    assert on["governing_ceiling_n"] == max(on["reach_torque_n"], on["rocking_heel_n"])
+    assert off["ratio_governing"] == pytest.approx(5.0 / off["governing_ceiling_n"])
