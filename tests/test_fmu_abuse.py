@@ -136,6 +136,8 @@ MUTANTS = {
     "value reference range": ("if (vr[k] >= n_vars)", "if (vr[k] > n_vars)", False),
     "state pointer not cleared on free": ("        *state = NULL;\n", "", True),
     "time overflow accepted": ("    if (!isfinite(t + h))\n", "    if (0)\n", False),
+    "freed instance not refused": ("m == NULL || !registry_has(m) || m->magic", "m == NULL || "
+                                   "m->magic", True),  # reads the freed memory (valgrind)
 }
 
 

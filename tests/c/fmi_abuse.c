@@ -942,6 +942,31 @@ static void step_argument_checks(Inst *in) {
     if (in->state == H_STEP) do_step(in, 0.0, GOOD_STEP);
 }
 
+/* Calls on an instance the host has freed already (its pointer kept): each must return
+ * fmi2Error without reading the freed memory, which valgrind would report; fmi2FreeInstance
+ * again must do nothing. A pointer that was never an instance is refused the same way. */
+static void freed_instance_calls(void) {
+    Inst gone;
+    fmi2Component stale;
+    fmi2ValueReference vr[1] = {0};
+    fmi2Real rv[1] = {0.0};
+    double not_an_instance[64] = {0.0};
+    Inst *none = NULL;
+    if (!instantiate(&gone, "gone", 1)) return;
+    stale = gone.c;
+    free_instance(&gone);
+    POST(none, api.DoStep(stale, 0.0, GOOD_STEP, fmi2False), "DoStep(freed c)", 1);
+    POST(none, api.GetReal(stale, vr, 1, rv), "GetReal(freed c)", 1);
+    POST(none, api.SetReal(stale, vr, 1, rv), "SetReal(freed c)", 1);
+    POST(none, api.Terminate(stale), "Terminate(freed c)", 1);
+    api.FreeInstance(stale);
+    calls++;
+    POST(none, api.DoStep((fmi2Component)not_an_instance, 0.0, GOOD_STEP, fmi2False),
+         "DoStep(not an instance)", 1);
+    api.FreeInstance((fmi2Component)not_an_instance);
+    calls++;
+}
+
 static void fixed_sequence(void) {
     Inst a, b, quiet;
     const char *platform = api.GetTypesPlatform(), *version = api.GetVersion();
@@ -952,6 +977,7 @@ static void fixed_sequence(void) {
            version != NULL ? version : "(null)");
     null_component_calls();
     bad_instantiations();
+    freed_instance_calls();
     if (!instantiate(&a, "a", 1) || !instantiate(&b, "b", 1)) exit(1);
 
     /* instantiated: nothing runs yet */

@@ -4,6 +4,7 @@
  */
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -70,11 +71,72 @@ void block_log(ModelInstance *m, fmi2Status status, const char *fmt, ...) {
     va_end(ap);
 }
 
+/* ---------------------------------------------------------- the live instances --- */
+
+/* The one process-wide state of the glue (the project's rule is no global state; this is
+ * its one exception, docs/robustness.md): the set of live instances. FMI lets a host pass
+ * any pointer as an fmi2Component, also one it has freed; the only way to refuse such a
+ * pointer without reading the memory behind it (undefined behaviour once it is freed) is to
+ * remember which pointers are live. It is an open-addressing hash set of REGISTRY_SIZE
+ * pointers, changed and read only with atomic operations (GCC and Clang builtins; zig cc is
+ * Clang), so that instances in several threads need no lock. A removed entry becomes a
+ * tombstone that probing passes over and an insertion reuses. With the set full, fmi2Instantiate
+ * fails with a message; a pointer never registered costs up to one pass over the set. */
+#define REGISTRY_SIZE 4096u /* a power of two: most live instances in one process */
+static void *registry[REGISTRY_SIZE];
+static char tombstone_mark;
+#define TOMBSTONE ((void *)&tombstone_mark)
+
+static size_t registry_slot(const void *p) {
+    size_t h = (size_t)((uintptr_t)p >> 4);
+    h ^= h >> 11;
+    return (h * 2654435761u) & (REGISTRY_SIZE - 1u);
+}
+
+/* Add m (a new instance); 0 when the set is full. */
+static int registry_add(void *m) {
+    size_t i = registry_slot(m), n;
+    for (n = 0; n < REGISTRY_SIZE; n++, i = (i + 1u) & (REGISTRY_SIZE - 1u)) {
+        void *seen = __atomic_load_n(&registry[i], __ATOMIC_ACQUIRE);
+        while (seen == NULL || seen == TOMBSTONE) {
+            if (__atomic_compare_exchange_n(&registry[i], &seen, m, 0, __ATOMIC_ACQ_REL,
+                                            __ATOMIC_ACQUIRE))
+                return 1;
+        }
+    }
+    return 0;
+}
+
+/* Is p a live instance? Reads only the set, never the memory p points to. */
+static int registry_has(const void *p) {
+    size_t i = registry_slot(p), n;
+    for (n = 0; n < REGISTRY_SIZE; n++, i = (i + 1u) & (REGISTRY_SIZE - 1u)) {
+        void *seen = __atomic_load_n(&registry[i], __ATOMIC_ACQUIRE);
+        if (seen == p) return 1;
+        if (seen == NULL) return 0;
+    }
+    return 0;
+}
+
+/* Remove p; 0 if it was not live (freed already, or never an instance). Of two threads
+ * freeing one instance, one removes it. */
+static int registry_remove(void *p) {
+    size_t i = registry_slot(p), n;
+    for (n = 0; n < REGISTRY_SIZE; n++, i = (i + 1u) & (REGISTRY_SIZE - 1u)) {
+        void *seen = __atomic_load_n(&registry[i], __ATOMIC_ACQUIRE);
+        if (seen == p)
+            return __atomic_compare_exchange_n(&registry[i], &seen, TOMBSTONE, 0,
+                                               __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE);
+        if (seen == NULL) return 0;
+    }
+    return 0;
+}
+
 /* ------------------------------------------------------------------ state machine --- */
 
 ModelInstance *core_enter(void *c, const char *function, unsigned allowed) {
     ModelInstance *m = (ModelInstance *)c;
-    if (m == NULL || m->magic != INSTANCE_MAGIC) return NULL;
+    if (m == NULL || !registry_has(m) || m->magic != INSTANCE_MAGIC) return NULL;
     if (!(allowed & STATE_BIT(m->state))) {
         block_error(m, NULL, "%s is not allowed in state '%s'", function,
                     core_state_name(m->state));
@@ -141,11 +203,20 @@ ModelInstance *core_new(const char *name, BlockLogger log, void *host_environmen
     m->magic = INSTANCE_MAGIC;
     m->state = STATE_INSTANTIATED;
     set_start_values(m);
+    if (!registry_add(m)) {
+        block_error(m, NULL, "more than %u instances alive in this process",
+                    REGISTRY_SIZE);
+        free(m->instance_name);
+        free(m->data);
+        free(m->work);
+        free(m);
+        return NULL;
+    }
     return m;
 }
 
 void core_free(ModelInstance *m) {
-    if (m == NULL || m->magic != INSTANCE_MAGIC) return;
+    if (m == NULL || !registry_remove(m) || m->magic != INSTANCE_MAGIC) return;
     m->magic = FREED_MAGIC;
     model_free(m);
     free(m->instance_name);
