@@ -525,7 +525,12 @@ class Master:
         try:
             for name in self.order:
                 comp = self.system.components[name]
-                slots.append(_Slot(name, FmuInstance(comp.fmu, name)))
+                try:
+                    slots.append(_Slot(name, FmuInstance(comp.fmu, name)))
+                except SystemProblems as e:  # named as the user knows it, not its folder
+                    e.problems = [p.replace(str(comp.fmu), comp.origin) for p in e.problems]
+                    e.args = ("\n".join(e.problems),)
+                    raise
         except Exception:
             for s in slots:
                 s.instance.close()

@@ -949,3 +949,22 @@ def test_28_sweep_rows_give_the_governing_ceiling(tmp_path: Path) -> None:
     assert off["governing_ceiling_n"] == max(off["flat_foot_n"], off["rocking_n"])
     assert on["governing_ceiling_n"] == max(on["reach_torque_n"], on["rocking_heel_n"])
     assert off["ratio_governing"] == pytest.approx(5.0 / off["governing_ceiling_n"])
+
+
+def test_28_an_archived_fmu_that_fails_is_named_by_its_archive(tmp_path: Path) -> None:
+    """Not by the extraction folder, which is gone when the user reads the message."""
+    import zipfile
+
+    ssp = tmp_path / "c.ssp"
+    with zipfile.ZipFile(CONTROLLERS) as zin, zipfile.ZipFile(ssp, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info)
+            if info.filename == "resources/Push.fmu":
+                data = _broken_push(tmp_path, "garbage").read_bytes()
+            zout.writestr(info, data)
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    code, _, err = _child(["run", str(ssp), "--stop-time", "0.1"], tmp)
+    assert code == 2 and "Traceback" not in err, err
+    assert f"component push: {ssp}: resources/Push.fmu: could not load or instantiate" in err
+    assert list(tmp.iterdir()) == []
