@@ -968,3 +968,37 @@ def test_28_an_archived_fmu_that_fails_is_named_by_its_archive(tmp_path: Path) -
     assert code == 2 and "Traceback" not in err, err
     assert f"component push: {ssp}: resources/Push.fmu: could not load or instantiate" in err
     assert list(tmp.iterdir()) == []
+
+
+def test_28_a_failed_write_leaves_the_earlier_file_and_no_partial_one(tmp_path: Path) -> None:
+    """A truncated PNG or .ssp was left behind; now a failure keeps the earlier file."""
+    from orchestrator.paths import replace_whole
+
+    target = tmp_path / "d.svg"
+    target.write_text("earlier")
+    with pytest.raises(OSError), replace_whole(target) as tmp:
+        tmp.write_text("half a diagr")
+        raise OSError(28, "No space left on device")
+    assert target.read_text() == "earlier" and [p.name for p in tmp_path.iterdir()] == ["d.svg"]
+
+
+def test_28_a_sidecar_that_cannot_be_written_fails_the_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    """It gave exit 0 and 'wrote r.json' for a 0-byte file."""
+    import contextlib
+
+    import orchestrator.paths
+
+    @contextlib.contextmanager
+    def full(path: Path):  # noqa: ANN202 - a stand-in for replace_whole on a full disk
+        raise OSError(28, "No space left on device")
+        yield path
+
+    monkeypatch.setattr(orchestrator.paths, "replace_whole", full)
+    out = tmp_path / "r.csv"
+    assert cli(["run", str(CONTROLLERS), "--stop-time", "0.1", "--output", str(out)]) == 1
+    captured = capsys.readouterr()
+    assert f"the sidecar {out.with_suffix('.json')} could not be written: No space left" \
+        in captured.err
+    assert f"wrote {out}\n" in captured.out and "r.json" not in captured.out
+    assert not out.with_suffix(".json").exists()
