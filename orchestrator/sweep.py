@@ -742,8 +742,10 @@ def start_client(workers: int | None, scheduler: str | None,
     # counts toward KilledWorker too.
     with dask.config.set({"distributed.worker.profile.enabled": False,
                           "distributed.scheduler.worker-saturation": 1.0}):
+        # the scheduler's HTTP server on a free port: with None it tries 8787 and warns "Port
+        # 8787 is already in use" whenever another cluster runs on the machine
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None, **where)
+                               processes=True, dashboard_address=":0", **where)
     client = Client(cluster)
     client.register_plugin(_IgnoreCtrlC(), name="nao-ignore-ctrl-c")
     return client, cluster
@@ -763,7 +765,17 @@ class _IgnoreCtrlC(WorkerPlugin):
 
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+            # SIGTERM to the process group too: a worker dying of it would be restarted by
+            # its nanny, into the scratch folder the CLI is removing
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
         logging.getLogger("distributed.worker").addFilter(_heartbeat_lost)
+        logging.getLogger("distributed.worker.state_machine").addFilter(_cancelled)
+
+
+def _cancelled(record: logging.LogRecord) -> bool:
+    """False for the record of a case the CLI cancelled on an interrupt (a logging filter)."""
+    text = record.getMessage()
+    return not (text.startswith("Async instruction for") and "cancelled" in text)
 
 
 def _heartbeat_lost(record: logging.LogRecord) -> bool:
@@ -782,13 +794,76 @@ def sweep_client(workers: int | None, scheduler: str | None) -> Iterator[Client]
     scratch = None if scheduler else Path(tempfile.mkdtemp(prefix="nao-sweep-"))
     try:
         with dask.config.set({"temporary-directory": str(scratch)} if scratch else {}):
-            client, cluster = start_client(workers, scheduler, scratch)
+            client, cluster = _start_deferring_signals(workers, scheduler, scratch)
             try:
                 yield client
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+            except BaseException:
+                # interrupted (Ctrl-C, SIGTERM: the workers got it too): close quietly,
+                # Dask's own complaints about workers already gone are no news
+                _close_quietly(client, cluster)
+                raise
+            _close_quietly(client, cluster, quiet=False)
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _start_deferring_signals(workers: int | None, scheduler: str | None,
+                             scratch: Path | None) -> tuple[Client, LocalCluster | None]:
+    """start_client with SIGINT and SIGTERM deferred until the cluster is up: a signal that
+    lands while LocalCluster starts would leave a cluster no one holds, which Dask's exit
+    hook then closes into the removed scratch folder, with tracebacks. A deferred signal is
+    raised once the cluster is up, and the cluster closed quietly first."""
+    import signal
+    import threading
+
+    caught: list[int] = []
+    held = {}
+    if threading.current_thread() is threading.main_thread():
+        held = {s: signal.signal(s, lambda n, _: caught.append(n))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    from orchestrator.errors import Terminated
+
+    try:
+        client, cluster = start_client(workers, scheduler, scratch)
+    except Exception:
+        if caught:  # the signal reached the starting workers too, which died of it
+            raise (Terminated if signal.SIGTERM in caught else KeyboardInterrupt) from None
+        raise
+    finally:
+        for s, handler in held.items():
+            signal.signal(s, handler)
+    if caught:
+        _close_quietly(client, cluster)
+        raise Terminated if signal.SIGTERM in caught else KeyboardInterrupt
+    return client, cluster
+
+
+def _close_quietly(client: Client, cluster: LocalCluster | None, quiet: bool = True) -> None:
+    """Close the client and the cluster, with SIGINT and SIGTERM held off meanwhile (a second
+    signal would leave the cluster half closed, for Dask's exit hook to close again into the
+    removed scratch folder); quiet: with Dask's log records below CRITICAL dropped."""
+    import signal
+    import threading
+
+    held = {}
+    if threading.current_thread() is threading.main_thread():
+        held = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    dask_log = logging.getLogger("distributed")
+    level = dask_log.level
+    if quiet:
+        dask_log.setLevel(logging.CRITICAL)
+    try:
+        try:
+            client.close()
+        finally:
+            if cluster is not None:
+                cluster.close()
+    except Exception:
+        if not quiet:
+            raise
+    finally:
+        for s, handler in held.items():
+            signal.signal(s, handler)
+        if quiet:  # the workers' records of the closing come later, through their pipes
+            dask_log.setLevel(level)

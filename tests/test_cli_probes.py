@@ -479,6 +479,7 @@ def test_28_a_sweep_is_continued_only_with_its_own_settings(tmp_path: Path) -> N
     code, stdout, err = _child([*base, "--stop-time", "0.1"], tmp_path)
     assert code == 0 and "2 cases, 0 failed" in stdout, err
     assert "sweep:" not in err and "case/s" not in err  # no progress bar into a pipe
+    assert "Port 8787 is already in use" not in err  # another user's cluster is no concern
     table = out.read_text()
     for other in (["--stop-time", "0.2"], ["--stop-time", "0.1", "--parameter-set",
                                             str(PUSH_STANDING)]):
@@ -1002,3 +1003,25 @@ def test_28_a_sidecar_that_cannot_be_written_fails_the_run(
         in captured.err
     assert f"wrote {out}\n" in captured.out and "r.json" not in captured.out
     assert not out.with_suffix(".json").exists()
+
+
+@pytest.mark.parametrize("moment", ["while the cluster starts", "while cases run"])
+def test_28_sigterm_to_a_sweep_prints_one_line_and_leaves_nothing(moment: str,
+                                                                   tmp_path: Path) -> None:
+    """SIGTERM to the process group (as `timeout` or a service manager sends it) used to
+    print Dask's worker tracebacks and `distributed.diskutils - ERROR` lines."""
+    tmp, out = tmp_path / "tmp", tmp_path / "s.csv"
+    tmp.mkdir()
+    proc = cli_process([*SWEEP, "--vary", "push.force=0:20:40", "--stop-time", "3",
+                        "--output", str(out)], tmp, start_new_session=True)
+    if moment == "while the cluster starts":
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not any(tmp.glob("nao-sweep-*")):
+            time.sleep(0.01)
+    else:
+        wait_for_rows(out, 100, proc, timeout=300)
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 143, err
+    assert err.strip() == "terminated: the results written so far are kept", err
+    assert list(tmp.iterdir()) == []
