@@ -1012,7 +1012,7 @@ def test_28_sigterm_to_a_sweep_prints_one_line_and_leaves_nothing(moment: str,
     print Dask's worker tracebacks and `distributed.diskutils - ERROR` lines."""
     tmp, out = tmp_path / "tmp", tmp_path / "s.csv"
     tmp.mkdir()
-    proc = cli_process([*SWEEP, "--vary", "push.force=0:20:40", "--stop-time", "3",
+    proc = cli_process([*SWEEP, "--vary", "push.force=0:20:40", "--stop-time", "1.5",
                         "--output", str(out)], tmp, start_new_session=True)
     if moment == "while the cluster starts":
         deadline = time.monotonic() + 60
