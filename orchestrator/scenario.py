@@ -302,7 +302,12 @@ def check_scenario(sc: Scenario, replace: Mapping[str, str] | None = None,
     sets: dict[str, str | Value] = dict(sc.sets)
     if sc.kind == "push":
         sets[sc.loop] = sc.loop_on
-    with load_system(sc.system, sc.parameter_sets, sets, dict(replace or {})) as s:
+    try:
+        system = load_system(sc.system, sc.parameter_sets, sets, dict(replace or {}))
+    except SystemProblems as e:  # the trial's [set] values and loop switch, named as such
+        raise SystemProblems([f"{sc.path}: [set] or loop: {p.removeprefix('--set: ')}"
+                              if p.startswith("--set: ") else p for p in e.problems]) from None
+    with system as s:
         try:
             Master(s, 0.0, stop, record=[sc.fall], stop_on=sc.fall)
         except SystemProblems as e:

@@ -1025,3 +1025,11 @@ def test_28_sigterm_to_a_sweep_prints_one_line_and_leaves_nothing(moment: str,
     assert proc.returncode == 143, err
     assert err.strip() == "terminated: the results written so far are kept", err
     assert list(tmp.iterdir()) == []
+
+
+def test_28_a_bad_set_value_in_a_trial_file_names_the_file(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture) -> None:
+    path = trial_copy("fig7", tmp_path, '[set]\n"push.duration" = "long"\n')
+    [line] = errors_of(["scenario", str(path), "--output-dir", str(tmp_path / "out")], capsys)
+    assert line == (f"error: {path}: [set] or loop: push.duration: 'long' is not a valid Real "
+                    "value")
