@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import itertools
+import json
 import logging
 import math
 import shutil
@@ -35,7 +36,7 @@ from orchestrator.bisection import Bracket, check_tolerance
 from orchestrator.errors import SystemProblems
 from orchestrator.master import Master
 from orchestrator.pack import pack
-from orchestrator.system import load_system, parse_value
+from orchestrator.system import System, load_system, parse_value
 
 if TYPE_CHECKING:
     from distributed import Client, LocalCluster, Worker
@@ -43,6 +44,7 @@ if TYPE_CHECKING:
 
 RESULT_COLUMNS = ["fallen", "theta_max_rad", "theta_final_rad", "time_of_fall_s",
                   "zmp_rms_error_m", "wall_s", "error"]
+SCHEDULER_TIMEOUT_S = 5.0  # how long to try to reach a --scheduler before refusing it (s)
 FINAL_WINDOW_S = 1.0  # theta_final_rad: max |theta| over this last stretch of a run (s)
 
 
@@ -199,6 +201,30 @@ def _key(case: dict, names: Sequence[str]) -> tuple:
     return tuple(repr(float(case[n])) for n in names)
 
 
+def push_window_problems(system: System, target: str, varied: dict[str, list[float]],
+                         stop_time: float) -> list[str]:
+    """For --find-max on a push's force: refuse each push start (varied, or as the system
+    sets it) at or after the stop time, as a scenario does (scenario.push_window_refusal);
+    every run would hold and the capacity would be the top of the range."""
+    from orchestrator.scenario import push_window_refusal
+
+    comp_name, _, var = target.partition(".")
+    comp = system.components.get(comp_name)
+    if comp is None or var != "force" or not {"t_start", "duration"} <= set(comp.variables):
+        return []
+
+    def values(name: str) -> list[float]:
+        full = f"{comp_name}.{name}"
+        if full in varied:
+            return [float(v) for v in varied[full]]
+        return [float(comp.parameters.get(name, comp.variables[name].start))]
+
+    duration = min(values("duration"))
+    refusals = [push_window_refusal(f"--find-max {target}", comp_name, start, duration,
+                                    stop_time) for start in sorted(set(values("t_start")))]
+    return [r for r in refusals if r]
+
+
 def spec_for(system: str | Path, parameter_sets: Sequence[str | Path] = (),
              sets: dict[str, str] | None = None, stop_time: float = 10.0,
              step: float = 0.01) -> SweepSpec:
@@ -211,7 +237,8 @@ def spec_for(system: str | Path, parameter_sets: Sequence[str | Path] = (),
         data = system.read_bytes()
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            data = pack(system, Path(tmp) / "system.ssp").read_bytes()
+            # its FMUs were loaded and checked above, wherever they are
+            data = pack(system, Path(tmp) / "system.ssp", root="/").read_bytes()
     return SweepSpec(data, tuple((str(p), Path(p).read_bytes()) for p in parameter_sets),
                      tuple(sorted((sets or {}).items())), stop_time, step)
 
@@ -234,9 +261,34 @@ class Sweep:
         return [dict(zip(self.names, values, strict=True))
                 for values in itertools.product(*[v for _, v in self.varies])]
 
+    def settings(self) -> dict:
+        """What the table's rows depend on besides the varied values, as its sidecar
+        (<output>.json) records them: a table is only continued with the same."""
+        return {"sweep_digest": self.spec.digest, "stop_time": self.spec.stop_time,
+                "step": self.spec.step, "parameter_sets": [n for n, _ in self.spec.parameter_sets],
+                "set": dict(self.spec.sets), "varied": self.names}
+
+    def check_output(self) -> None:
+        """Refuse to continue a table written with other settings (or with no record)."""
+        sidecar = self.output.with_suffix(".json")
+        try:
+            old = json.loads(sidecar.read_text())
+        except (OSError, ValueError):
+            raise SystemProblems([f"{self.output}: exists without a readable record of its "
+                                  f"settings ({sidecar}), so its rows may be of another "
+                                  "sweep; use another --output"]) from None
+        new = self.settings()
+        if old.get("sweep_digest") != new["sweep_digest"]:
+            differ = [k for k in ("stop_time", "step", "parameter_sets", "set")
+                      if old.get(k) != new[k]] or ["the system or its parameter sets' contents"]
+            raise SystemProblems([f"{self.output}: was written by a sweep with other settings "
+                                  f"({', '.join(differ)}: {sidecar}); its rows do not apply; "
+                                  "use another --output"])
+
     def _done(self) -> set[tuple]:
         if not self.output or not self.output.exists():
             return set()
+        self.check_output()
         with open(self.output, newline="") as f:
             reader = csv.DictReader(f)
             if reader.fieldnames is None or not set(self.names) <= set(reader.fieldnames):
@@ -258,6 +310,11 @@ class Sweep:
         if self.output:
             new = not self.output.exists()
             self.output.parent.mkdir(parents=True, exist_ok=True)
+            if new:
+                from orchestrator.paths import replace_whole
+
+                with replace_whole(self.output.with_suffix(".json")) as tmp:
+                    tmp.write_text(json.dumps(self.settings(), indent=2) + "\n")
             f = open(self.output, "a", newline="")
             writer = csv.DictWriter(f, fieldnames=self.names + RESULT_COLUMNS)
             if new:
@@ -302,7 +359,8 @@ class Sweep:
 def _progress(total: int, enabled: bool) -> tqdm:
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="case", disable=not enabled, smoothing=0.1,
+    # disable=None: only on a terminal (a log file gets no bar)
+    return tqdm(total=total, unit="case", disable=None if enabled else True, smoothing=0.1,
                 desc="sweep", dynamic_ncols=True)
 
 
@@ -568,15 +626,59 @@ def ceilings(system: str | Path, parameter_sets: Sequence[str | Path] = (),
             "impulse_ceiling_ns": capture_point_bound(M, g, z, lever)}
 
 
+GOVERNING = {(False, True): ("flat_foot_n", "rocking_n"), (False, False): ("flat_foot_n",),
+             (True, True): ("reach_torque_n", "rocking_heel_n"), (True, False): ("reach_torque_n",)}
+"""The ceilings that may govern a capacity, by (loop on, servo stance): without the loop the
+CoM is kept where it is (flat-foot bound; with the servo stance also the rocking bound for
+the push's duration), with it the CoM moves back against the tilt (reach-and-ankle-torque
+bound; with the servo stance also rocking with the CoM leaned back). The largest governs."""
+
+
+def governing_ceiling(ceil: dict[str, float], loop_on: bool, servo: bool) -> tuple[str, float]:
+    """The ceiling (its key in `ceilings`' dict, and N) that governs a push capacity."""
+    name = max(GOVERNING[(bool(loop_on), bool(servo))], key=lambda n: float(ceil[n]))
+    return name, float(ceil[name])
+
+
+def beside_ceiling(capacity: float | None, ceil: dict[str, float], loop_on: bool,
+                   servo: bool, prefix: str = "") -> dict[str, float | str | None]:
+    """A capacity (N) with its governing ceiling and their ratio, as the capacity table,
+    the trials and the sweeps report them: {prefix}governing_ceiling (the ceiling's name),
+    {prefix}governing_ceiling_n and {prefix}ratio_governing (None without a capacity)."""
+    name, value = governing_ceiling(ceil, loop_on, servo)
+    return {f"{prefix}governing_ceiling": name, f"{prefix}governing_ceiling_n": value,
+            f"{prefix}ratio_governing": None if capacity is None or value <= 0
+            else capacity / value}
+
+
+def _parameter(system: System, full: str, default: float) -> float:
+    """A parameter's value (component.variable) as the system sets it, else its start."""
+    comp_name, _, var = full.partition(".")
+    comp = system.components.get(comp_name)
+    if comp is None or var not in comp.variables:
+        return default
+    v = comp.parameters.get(var, comp.variables[var].start)
+    return default if v is None else float(parse_value(comp.variables[var], v, full))
+
+
+def setting_of(system: str | Path, parameter_sets: Sequence[str | Path],
+               sets: dict[str, str]) -> tuple[bool, bool]:
+    """(the angular-momentum loop on, the plant's servo stance) as the system sets them."""
+    with load_system(system, parameter_sets, sets) as s:
+        return (_parameter(s, "am.enabled", 0.0) != 0,
+                int(_parameter(s, "plant.stance_mode", 0.0)) == 0)
+
+
 def add_ceilings(rows: list[dict], system: str | Path, parameter_sets: Sequence[str | Path],
                  sets: dict[str, str], target: str) -> None:
     """Add to each find_max row the ceilings for its own varied values (push.duration, a plant
     parameter, the gait) and, when the target is push.force, the capacity's ratio to the
-    flat-foot bound (ratio_flat_foot) and its impulse (capacity_ns, N·s). Where the gait
-    walks (gait.n_steps > 0) the ceilings are taken at the robot's state at the push
-    (push_state)."""
+    flat-foot bound (ratio_flat_foot), its governing ceiling and the ratio to it
+    (beside_ceiling) and its impulse (capacity_ns, N·s). Where the gait walks (gait.n_steps
+    > 0) the ceilings are taken at the robot's state at the push (push_state)."""
     cache: dict[tuple, dict[str, float]] = {}
     states: dict[tuple, dict[str, Any] | None] = {}
+    settings: dict[tuple, tuple[bool, bool]] = {}
     for row in rows:
         own = {k: str(v) for k, v in row.items()  # the row's own varied values
                if "." in k and not k.startswith(target) and isinstance(v, float)}
@@ -590,6 +692,10 @@ def add_ceilings(rows: list[dict], system: str | Path, parameter_sets: Sequence[
             cache[key] = ceilings(system, parameter_sets, own_sets, state=states[skey])
         row.update(cache[key])
         cap = row.get(f"{target}_max")
+        if target == "push.force":
+            if key not in settings:
+                settings[key] = setting_of(system, parameter_sets, {**sets, **own})
+            row.update(beside_ceiling(cap, cache[key], *settings[key]))
         if target == "push.force" and cap is not None:
             row["capacity_ns"] = cap * row["push_duration_s"]
             row["ratio_flat_foot"] = cap / row["flat_foot_n"]
@@ -615,7 +721,12 @@ def start_client(workers: int | None, scheduler: str | None,
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        try:
+            return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S), None
+        except (OSError, TimeoutError, ValueError) as e:
+            raise SystemProblems([f"--scheduler {scheduler}: cannot connect within "
+                                  f"{SCHEDULER_TIMEOUT_S:g} s ({type(e).__name__}: "
+                                  f"{str(e).splitlines()[0] if str(e) else ''})"]) from None
     import os
 
     import dask
@@ -631,8 +742,10 @@ def start_client(workers: int | None, scheduler: str | None,
     # counts toward KilledWorker too.
     with dask.config.set({"distributed.worker.profile.enabled": False,
                           "distributed.scheduler.worker-saturation": 1.0}):
+        # the scheduler's HTTP server on a free port: with None it tries 8787 and warns "Port
+        # 8787 is already in use" whenever another cluster runs on the machine
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None, **where)
+                               processes=True, dashboard_address=":0", **where)
     client = Client(cluster)
     client.register_plugin(_IgnoreCtrlC(), name="nao-ignore-ctrl-c")
     return client, cluster
@@ -652,7 +765,17 @@ class _IgnoreCtrlC(WorkerPlugin):
 
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+            # SIGTERM to the process group too: a worker dying of it would be restarted by
+            # its nanny, into the scratch folder the CLI is removing
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
         logging.getLogger("distributed.worker").addFilter(_heartbeat_lost)
+        logging.getLogger("distributed.worker.state_machine").addFilter(_cancelled)
+
+
+def _cancelled(record: logging.LogRecord) -> bool:
+    """False for the record of a case the CLI cancelled on an interrupt (a logging filter)."""
+    text = record.getMessage()
+    return not (text.startswith("Async instruction for") and "cancelled" in text)
 
 
 def _heartbeat_lost(record: logging.LogRecord) -> bool:
@@ -671,13 +794,76 @@ def sweep_client(workers: int | None, scheduler: str | None) -> Iterator[Client]
     scratch = None if scheduler else Path(tempfile.mkdtemp(prefix="nao-sweep-"))
     try:
         with dask.config.set({"temporary-directory": str(scratch)} if scratch else {}):
-            client, cluster = start_client(workers, scheduler, scratch)
+            client, cluster = _start_deferring_signals(workers, scheduler, scratch)
             try:
                 yield client
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+            except BaseException:
+                # interrupted (Ctrl-C, SIGTERM: the workers got it too): close quietly,
+                # Dask's own complaints about workers already gone are no news
+                _close_quietly(client, cluster)
+                raise
+            _close_quietly(client, cluster, quiet=False)
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _start_deferring_signals(workers: int | None, scheduler: str | None,
+                             scratch: Path | None) -> tuple[Client, LocalCluster | None]:
+    """start_client with SIGINT and SIGTERM deferred until the cluster is up: a signal that
+    lands while LocalCluster starts would leave a cluster no one holds, which Dask's exit
+    hook then closes into the removed scratch folder, with tracebacks. A deferred signal is
+    raised once the cluster is up, and the cluster closed quietly first."""
+    import signal
+    import threading
+
+    caught: list[int] = []
+    held = {}
+    if threading.current_thread() is threading.main_thread():
+        held = {s: signal.signal(s, lambda n, _: caught.append(n))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    from orchestrator.errors import Terminated
+
+    try:
+        client, cluster = start_client(workers, scheduler, scratch)
+    except Exception:
+        if caught:  # the signal reached the starting workers too, which died of it
+            raise (Terminated if signal.SIGTERM in caught else KeyboardInterrupt) from None
+        raise
+    finally:
+        for s, handler in held.items():
+            signal.signal(s, handler)
+    if caught:
+        _close_quietly(client, cluster)
+        raise Terminated if signal.SIGTERM in caught else KeyboardInterrupt
+    return client, cluster
+
+
+def _close_quietly(client: Client, cluster: LocalCluster | None, quiet: bool = True) -> None:
+    """Close the client and the cluster, with SIGINT and SIGTERM held off meanwhile (a second
+    signal would leave the cluster half closed, for Dask's exit hook to close again into the
+    removed scratch folder); quiet: with Dask's log records below CRITICAL dropped."""
+    import signal
+    import threading
+
+    held = {}
+    if threading.current_thread() is threading.main_thread():
+        held = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    dask_log = logging.getLogger("distributed")
+    level = dask_log.level
+    if quiet:
+        dask_log.setLevel(logging.CRITICAL)
+    try:
+        try:
+            client.close()
+        finally:
+            if cluster is not None:
+                cluster.close()
+    except Exception:
+        if not quiet:
+            raise
+    finally:
+        for s, handler in held.items():
+            signal.signal(s, handler)
+        if quiet:  # the workers' records of the closing come later, through their pipes
+            dask_log.setLevel(level)
