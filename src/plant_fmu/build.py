@@ -26,7 +26,8 @@ from controller_fmu.build import block_from_spec, build_cli, build_fmu
 from plant_fmu.fmu import spec
 
 HERE = Path(__file__).resolve().parent
-PYTHON_SOURCES = tuple(sorted(p.name for p in HERE.glob("*.py") if p.name != "build.py"))
+PYTHON_SOURCES = tuple(sorted(p.name for p in HERE.glob("*.py")
+                            if p.name not in ("build.py", "native.py")))
 """The modules of this package that the FMU carries."""
 GLUE = ("fmi_core.c", "fmi_core.h", "block.h")
 
