@@ -145,7 +145,7 @@ def test_a_c_host_runs_it_with_no_python_set_up(host: Path, unzipped: Path) -> N
 
 
 @pytest.mark.parametrize("python, missing", [
-    ("/nonexistent/libpython3.so", "cannot load libpython /nonexistent/libpython3.so"),
+    ("/nonexistent/libpython3.so", "NAO_COSIM_PYTHON=/nonexistent/libpython3.so: no such file"),
     # the recorded libpython without the recorded site-packages: no pymunk
     (None, "No module named 'pymunk'"),
 ])
@@ -164,6 +164,97 @@ def test_a_c_host_without_python_or_pymunk_gets_null_and_a_message(
     assert result.returncode == 1  # the host goes on: no abort, no signal
     assert "instantiated=0 failed=2" in result.stdout
     assert missing in result.stderr, result.stderr
+
+
+def test_a_c_host_takes_a_venvs_python_in_nao_cosim_python(host: Path, unzipped: Path) -> None:
+    """The venv's python names its base's libpython (pyvenv.cfg) and its site-packages (where
+    pymunk is); the recorded site-packages are not added then."""
+    venv_python = Path(sys.prefix) / "bin" / "python"
+    if sys.prefix == sys.base_prefix:
+        pytest.skip("the tests do not run in a venv")
+    result = run_host(host, host_arguments(unzipped, 2, 5),
+                      {**CLEAN_ENV, "NAO_COSIM_PYTHON": str(venv_python)})
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "instantiated=2 failed=0 stepped=2" in result.stdout
+
+
+def test_a_c_host_takes_a_prefix_in_nao_cosim_python(host: Path, unzipped: Path) -> None:
+    """A prefix names its libpython; that Python starts (the import of pymunk is what fails
+    in a base Python without it), the host gets NULL and a message."""
+    import sysconfig
+
+    site = Path(sysconfig.get_paths()["purelib"])
+    if (Path(sys.base_prefix) / site.relative_to(sys.prefix)).joinpath("pymunk").exists():
+        pytest.skip("pymunk is installed in the base Python too")
+    result = run_host(host, host_arguments(unzipped, 1, 1),
+                      {**CLEAN_ENV, "NAO_COSIM_PYTHON": sys.base_prefix})
+    assert result.returncode == 1 and "instantiated=0 failed=1" in result.stdout
+    assert "No module named 'pymunk'" in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("home", ["venv", "/nonexistent"])
+def test_a_pythonhome_python_cannot_start_in_gives_null_not_a_dead_host(
+        host: Path, unzipped: Path, home: str) -> None:
+    """Python aborts the process (Fatal Python error) when its home has no standard library;
+    the FMU checks the home first and refuses with a message."""
+    home = sys.prefix if home == "venv" else home
+    result = run_host(host, host_arguments(unzipped, 2, 1), {**CLEAN_ENV, "PYTHONHOME": home})
+    assert result.returncode == 1, (result.returncode, result.stderr[-3000:])  # no signal
+    assert "instantiated=0 failed=2" in result.stdout
+    assert f"cannot start with PYTHONHOME {home}" in result.stderr, result.stderr
+    assert "Fatal Python error" not in result.stderr
+
+
+def test_another_pymunk_is_refused_with_what_to_install(host: Path, unzipped: Path,
+                                                        tmp_path: Path) -> None:
+    """A pymunk other than the pinned one (here a stand-in package that says it is 7.3.1,
+    found first on PYTHONPATH) is named in the message, with the version to install."""
+    fake = tmp_path / "pymunk"
+    fake.mkdir()
+    (fake / "__init__.py").write_text('version = "7.3.1"\n')
+    result = run_host(host, host_arguments(unzipped, 1, 1),
+                      {**CLEAN_ENV, "PYTHONPATH": str(tmp_path)})
+    assert result.returncode == 1 and "instantiated=0 failed=1" in result.stdout
+    assert "NaoSagittal needs pymunk 7.4.0, this Python has pymunk 7.3.1" in result.stderr, \
+        result.stderr
+    assert "pip install pymunk==7.4.0" in result.stderr
+
+
+def test_a_forged_state_with_a_malicious_reduce_is_refused(unzipped: Path,
+                                                           tmp_path: Path) -> None:
+    """A serialized FMU state whose header is intact but whose pickled model calls exec on
+    unpickling: fmi2SetFMUstate refuses it with a message, runs nothing, changes nothing."""
+    import pickle
+    import struct
+
+    from fmpy.fmi1 import FMICallException
+
+    from tests.plant_helpers import Slave
+
+    marker = tmp_path / "ran"
+
+    class Forged:
+        def __reduce__(self) -> tuple:
+            return exec, (f"open({str(marker)!r}, 'w').write('ran')",)
+
+    s = Slave(str(unzipped), read_model_description(str(unzipped)))
+    s.init()
+    s.step()
+    honest = s.fmu.serializeFMUstate(s.fmu.getFMUstate())
+    external = struct.unpack_from("<Q", honest, 16)[0]  # StateHeader.external_size
+    payload = pickle.dumps(Forged())
+    forged = bytearray(honest[:len(honest) - external] + payload)
+    struct.pack_into("<Q", forged, 16, len(payload))
+    before = s.get("com_x", "theta")
+    state = s.fmu.deSerializeFMUstate(bytes(forged))  # the glue's header checks pass
+    with pytest.raises(FMICallException):
+        s.fmu.setFMUstate(state)
+    assert not marker.exists()
+    assert "a state may not name builtins.exec" in s.logged()
+    assert s.get("com_x", "theta") == before
+    s.fmu.setFMUstate(s.fmu.deSerializeFMUstate(honest))  # an honest state still restores
+    s.step()
+    s.free()
 
 
 def valgrind_errors(report: str) -> list[str]:

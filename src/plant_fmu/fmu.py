@@ -12,7 +12,9 @@ the build, so only relative imports are used here.
 
 from __future__ import annotations
 
+import io
 import pickle
+import sys
 from dataclasses import fields
 from typing import Any
 
@@ -110,6 +112,34 @@ START: dict[str, tuple[str, str]] = {
 """Parameters of the model's construction that are not NaoParams fields. The initial
 outputs depend on parameters only, never on an input, so that no host sees an algebraic
 loop at initialization (the CoM generators start from their own parameters too)."""
+
+
+PYMUNK_FUNCTIONS = {("pymunk.constraints", "DampedRotarySpring.spring_torque")}
+"""The functions of pymunk a state may name: the spring's default torque function, which
+pymunk pickles by reference."""
+
+
+class _StateUnpickler(pickle.Unpickler):
+    """Unpickles a model state admitting only classes defined in this package's modules and in
+    pymunk's (and pymunk's spring torque function): a forged state that names anything else
+    (os.system, builtins.eval, a dotted path through a module's attributes) is refused with
+    pickle.UnpicklingError before anything is called. Only modules already imported are looked
+    in, so that a state cannot make one be imported either."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        ours = module == __package__ or module.startswith(f"{__package__}.")
+        if (module, name) in PYMUNK_FUNCTIONS:
+            return super().find_class(module, name)
+        if (ours or module.startswith("pymunk.")) and "." not in name and module in sys.modules:
+            found = super().find_class(module, name)
+            if isinstance(found, type) and found.__module__ == module:
+                return found
+        raise pickle.UnpicklingError(f"a state may not name {module}.{name}")
+
+
+def load_state(blob: bytes) -> Any:
+    """A pickled model state (get_state's), read with _StateUnpickler."""
+    return _StateUnpickler(io.BytesIO(blob)).load()
 
 
 def _type(name: str) -> str:
@@ -216,14 +246,14 @@ class Adapter:
         that a run restored from the state repeats what follows bit for bit (pymunk's copy
         does not carry every solver cache)."""
         blob = pickle.dumps(self.model)
-        self.model = pickle.loads(blob)
+        self.model = load_state(blob)
         return blob
 
     def set_state(self, blob: bytes) -> str:
         """Restore a state from get_state."""
         try:
-            model = pickle.loads(blob)
-        except Exception as exc:  # a foreign or damaged blob: refuse, change nothing
+            model = load_state(blob)
+        except Exception as exc:  # a foreign, damaged or forged blob: refuse, change nothing
             return f"NaoSagittal: not a state of this model ({type(exc).__name__}: {exc})"
         if model is not None and not isinstance(model, Model):
             return "NaoSagittal: not a state of this model"

@@ -6,8 +6,9 @@
  * - in a host that already runs Python (FMPy and every Python tool), it uses that
  *   interpreter, taking the GIL for each call (ctypes releases it);
  * - in a C host (fmusim, OMSimulator's command line, Simulink), it loads the libpython and
- *   the site-packages recorded when the FMU was built (plant_config.h), or the libpython
- *   named by the environment variable NAO_COSIM_PYTHON, and starts an interpreter that lives
+ *   the site-packages recorded when the FMU was built (plant_config.h), or the Python that
+ *   the environment variable NAO_COSIM_PYTHON names (its libpython, its python, a venv or a
+ *   prefix), checks that it can start there, and starts an interpreter that lives
  *   until the process ends (never finalized: its extension modules cannot be unloaded).
  * Where Python or pymunk cannot be loaded, fmi2Instantiate logs what is missing and returns
  * NULL. The binary has no static constructors or destructors.
@@ -18,10 +19,12 @@
  */
 #define _GNU_SOURCE /* RTLD_DEFAULT */
 #include <ctype.h>
+#include <dirent.h>
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/types.h>
 #include <wchar.h>
 
@@ -58,6 +61,7 @@ typedef struct {
     PyObject *(*PyMemoryView_FromMemory)(char *, Py_ssize_t, int);
     int (*PyBytes_AsStringAndSize)(PyObject *, char **, Py_ssize_t *);
     PyObject *(*PyBytes_FromStringAndSize)(const char *, Py_ssize_t);
+    const char *(*Py_GetVersion)(void);
 } PyApi;
 
 typedef struct {
@@ -81,7 +85,7 @@ size_t model_work_size(void) { return 0; }
     X(PyObject_GetAttrString) X(PyObject_CallMethod) X(Py_DecRef) X(PyErr_Occurred)          \
     X(PyErr_Fetch) X(PyErr_NormalizeException) X(PyObject_Str) X(PyUnicode_AsUTF8)           \
     X(PyLong_AsLong) X(PyMemoryView_FromMemory) X(PyBytes_AsStringAndSize)                   \
-    X(PyBytes_FromStringAndSize)
+    X(PyBytes_FromStringAndSize) X(Py_GetVersion)
 
 /* Fill api from library handle lib; the name of the first missing function, or NULL. */
 static const char *resolve(PyApi *api, void *lib) {
@@ -106,42 +110,179 @@ static int python_alive(const PyApi *api) {
            !(api->Py_IsFinalizing != NULL && api->Py_IsFinalizing());
 }
 
+/* Where a C host's interpreter comes from: a libpython, the home (prefix) it starts in, and
+ * a venv's site-packages to add (besides those recorded at build time, when it is that one). */
+typedef struct {
+    char library[4096];
+    char home[4096];
+    char venv_site[4096]; /* "" for none */
+} PythonPlace;
+
 /* The prefix of a libpython at PREFIX/lib/... (or lib64): what precedes the last /lib. */
 static void prefix_of(const char *library, char *prefix, size_t size) {
     const char *cut = NULL, *p;
-    for (p = strstr(library, "/lib"); p != NULL; p = strstr(p + 1, "/lib")) {
+    /* (strstr): the function, not glibc's C23 const-generic macro of it */
+    for (p = (strstr)(library, "/lib"); p != NULL; p = (strstr)(p + 1, "/lib")) {
         if (p[4] == '/' || strncmp(p + 4, "64/", 3) == 0) cut = p;
     }
     if (cut == NULL) cut = library + strlen(library);
     snprintf(prefix, size, "%.*s", (int)(cut - library), library);
 }
 
-/* Start the interpreter of a C host: home and site-packages as recorded at build time, or,
- * for the libpython NAO_COSIM_PYTHON names, its prefix as home (PYTHONHOME and PYTHONPATH
- * apply as usual). */
-static fmi2Status start_interpreter(ModelInstance *m, PyApi *api, const char *given) {
+/* The folder part of path into out ("." when it has no '/'). */
+static void dir_of(const char *path, char *out, size_t size) {
+    const char *slash = (strrchr)(path, '/');
+    if (slash == NULL) snprintf(out, size, ".");
+    else if (slash == path) snprintf(out, size, "/");
+    else snprintf(out, size, "%.*s", (int)(slash - path), path);
+}
+
+/* The value of `key = value` in a venv's pyvenv.cfg (end of line cut); 0 if absent. */
+static int venv_value(const char *cfg, const char *key, char *value, size_t size) {
+    char line[4096];
+    const size_t n = strlen(key);
+    int found = 0;
+    FILE *f = fopen(cfg, "r");
+    if (f == NULL) return 0;
+    while (!found && fgets(line, sizeof line, f) != NULL) {
+        char *v = line;
+        size_t len;
+        while (*v == ' ') v++;
+        if (strncmp(v, key, n) != 0) continue;
+        v += n;
+        while (*v == ' ' || *v == '\t') v++;
+        if (*v++ != '=') continue;
+        while (*v == ' ' || *v == '\t') v++;
+        len = strlen(v);
+        while (len > 0 && (v[len - 1] == '\n' || v[len - 1] == '\r' || v[len - 1] == ' '))
+            v[--len] = '\0';
+        snprintf(value, size, "%s", v);
+        found = 1;
+    }
+    fclose(f);
+    return found;
+}
+
+/* A libpython shared library of `prefix` (of Python `version` "3.Y" when not ""), into out. */
+static int find_libpython(const char *prefix, const char *version, char *out, size_t size) {
+    static const char *const dirs[] = {"lib", "lib64", "lib/x86_64-linux-gnu"};
+    char want[64], folder[4096];
+    size_t k;
+    snprintf(want, sizeof want, "libpython%s", version[0] != '\0' ? version : "3.");
+    for (k = 0; k < sizeof dirs / sizeof *dirs; k++) {
+        struct dirent *e;
+        DIR *d;
+        snprintf(folder, sizeof folder, "%s/%s", prefix, dirs[k]);
+        d = opendir(folder);
+        if (d == NULL) continue;
+        while ((e = readdir(d)) != NULL) {
+            const char *so = (strstr)(e->d_name, ".so");
+            if (strncmp(e->d_name, want, strlen(want)) == 0 && so != NULL &&
+                (so[3] == '\0' || so[3] == '.')) {
+                snprintf(out, size, "%s/%s", folder, e->d_name);
+                closedir(d);
+                return 1;
+            }
+        }
+        closedir(d);
+    }
+    return 0;
+}
+
+/* NAO_COSIM_PYTHON: a libpython, a venv (its folder or its python), a python executable or
+ * a prefix, resolved into place; fmi2Error (logged) where no libpython is found for it. */
+static fmi2Status resolve_given(ModelInstance *m, const char *given, PythonPlace *place) {
+    char root[4096], cfg[4096 + 16], home[4096], version[64] = "";
+    struct stat st;
+    const char *base = (strrchr)(given, '/');
+    base = base != NULL ? base + 1 : given;
+    if (stat(given, &st) != 0)
+        return block_error(m, NULL, "NAO_COSIM_PYTHON=%s: no such file or folder", given);
+    if (!S_ISDIR(st.st_mode) && strncmp(base, "libpython", 9) == 0) {
+        snprintf(place->library, sizeof place->library, "%s", given);
+        prefix_of(given, place->home, sizeof place->home);
+        return fmi2OK;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        snprintf(root, sizeof root, "%s", given);
+    } else { /* ROOT/bin/python */
+        char bin[4096];
+        dir_of(given, bin, sizeof bin);
+        dir_of(bin, root, sizeof root);
+    }
+    snprintf(cfg, sizeof cfg, "%s/pyvenv.cfg", root);
+    snprintf(place->home, sizeof place->home, "%s", root);
+    if (venv_value(cfg, "home", home, sizeof home)) { /* a venv: `home` is its base's bin/ */
+        char value[64];
+        dir_of(home, place->home, sizeof place->home);
+        if (venv_value(cfg, "version_info", value, sizeof value) ||
+            venv_value(cfg, "version", value, sizeof value)) {
+            const char *dot = (strchr)(value, '.');
+            dot = dot != NULL ? (strchr)(dot + 1, '.') : NULL;
+            snprintf(version, sizeof version, "%.*s",
+                     dot != NULL ? (int)(dot - value) : (int)strlen(value), value);
+            snprintf(place->venv_site, sizeof place->venv_site, "%s/lib/python%s/site-packages",
+                     root, version);
+        }
+    }
+    if (!find_libpython(place->home, version, place->library, sizeof place->library))
+        return block_error(m, NULL,
+                           "NAO_COSIM_PYTHON=%s: no libpython%s shared library under %s (a "
+                           "Python built with --enable-shared is needed)",
+                           given, version[0] != '\0' ? version : "3", place->home);
+    return fmi2OK;
+}
+
+/* Can Python start in this home? Its standard library must be there: a home without it (a
+ * venv given as PYTHONHOME, a typo) makes Py_InitializeEx end the host process with a Fatal
+ * Python error, so it is checked before. */
+static fmi2Status check_home(ModelInstance *m, const PyApi *api, const char *home,
+                             const char *origin) {
+    char version[16], path[4096 + 64];
+    const char *v = api->Py_GetVersion(); /* "3.11.7 (main, ...": callable before start-up */
+    const char *dot = (strchr)(v, '.');
+    const int n = (int)strcspn(home, ":"); /* PYTHONHOME=prefix:exec_prefix */
+    struct stat st;
+    dot = dot != NULL ? dot + 1 + strspn(dot + 1, "0123456789") : v;
+    snprintf(version, sizeof version, "%.*s", (int)(dot - v), v);
+    snprintf(path, sizeof path, "%.*s/lib/python%s/encodings", n, home, version);
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) return fmi2OK;
+    return block_error(m, NULL,
+                       "Python %s cannot start with %s %.*s: its standard library "
+                       "(lib/python%s/encodings) is not there. A venv is no PYTHONHOME: unset "
+                       "PYTHONHOME, or set NAO_COSIM_PYTHON to the venv's python",
+                       version, origin, n, home, version);
+}
+
+/* Start the interpreter of a C host in place (PYTHONHOME and PYTHONPATH apply as usual) and
+ * add the site-packages recorded at build time (`recorded`) or a venv's. */
+static fmi2Status start_interpreter(ModelInstance *m, PyApi *api, const PythonPlace *place,
+                                    int recorded) {
     PyObject *site;
     size_t k;
-    char prefix[4096];
-    if (getenv("PYTHONHOME") == NULL && api->Py_SetPythonHome != NULL) {
-        wchar_t *home;
-        if (given != NULL) prefix_of(given, prefix, sizeof prefix);
-        else snprintf(prefix, sizeof prefix, "%s", PLANT_PYTHON_HOME);
-        home = api->Py_DecodeLocale(prefix, NULL);
-        if (home == NULL) return block_error(m, NULL, "cannot decode %s", prefix);
+    const char *env_home = getenv("PYTHONHOME");
+    if (check_home(m, api, env_home != NULL ? env_home : place->home,
+                   env_home != NULL ? "PYTHONHOME" : "the home") != fmi2OK)
+        return fmi2Error;
+    if (env_home == NULL && api->Py_SetPythonHome != NULL) {
+        wchar_t *home = api->Py_DecodeLocale(place->home, NULL);
+        if (home == NULL) return block_error(m, NULL, "cannot decode %s", place->home);
         api->Py_SetPythonHome(home); /* copied by Python */
         api->PyMem_RawFree(home);
     }
     api->Py_InitializeEx(0); /* 0: leave the host's signal handlers alone */
     if (!api->Py_IsInitialized()) return block_error(m, NULL, "Python did not start");
-    if (given == NULL) {
-        site = api->PyImport_ImportModule("site");
-        for (k = 0; site != NULL && k < sizeof PLANT_SITE_DIRS / sizeof *PLANT_SITE_DIRS; k++) {
-            PyObject *r = api->PyObject_CallMethod(site, "addsitedir", "s", PLANT_SITE_DIRS[k]);
-            if (r != NULL) api->Py_DecRef(r);
-        }
-        if (site != NULL) api->Py_DecRef(site);
+    site = api->PyImport_ImportModule("site");
+    for (k = 0; site != NULL && recorded && k < sizeof PLANT_SITE_DIRS / sizeof *PLANT_SITE_DIRS;
+         k++) {
+        PyObject *r = api->PyObject_CallMethod(site, "addsitedir", "s", PLANT_SITE_DIRS[k]);
+        if (r != NULL) api->Py_DecRef(r);
     }
+    if (site != NULL && place->venv_site[0] != '\0') {
+        PyObject *r = api->PyObject_CallMethod(site, "addsitedir", "s", place->venv_site);
+        if (r != NULL) api->Py_DecRef(r);
+    }
+    if (site != NULL) api->Py_DecRef(site);
     api->PyEval_SaveThread(); /* release the GIL: each call takes it with PyGILState_Ensure */
     return fmi2OK;
 }
@@ -149,7 +290,9 @@ static fmi2Status start_interpreter(ModelInstance *m, PyApi *api, const char *gi
 static fmi2Status load_python(ModelInstance *m, PyApi *api) {
     const char *missing;
     const char *given = getenv("NAO_COSIM_PYTHON");
+    PythonPlace *place;
     void *lib;
+    fmi2Status status = fmi2OK;
     int (*initialized)(void);
     void *f = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     memcpy(&initialized, &f, sizeof f);
@@ -159,18 +302,29 @@ static fmi2Status load_python(ModelInstance *m, PyApi *api) {
             return block_error(m, NULL, "the running Python has no %s", missing);
         return fmi2OK;
     }
-    lib = dlopen(given != NULL ? given : PLANT_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL);
-    if (lib == NULL)
-        return block_error(m, NULL,
-                           "cannot load libpython %s (%s); set NAO_COSIM_PYTHON to the path of "
-                           "a libpython with pymunk importable",
-                           given != NULL ? given : PLANT_LIBPYTHON, dlerror());
-    missing = resolve(api, lib);
-    if (missing != NULL)
-        return block_error(m, NULL, "%s has no %s", given != NULL ? given : PLANT_LIBPYTHON,
-                           missing);
-    if (!api->Py_IsInitialized()) return start_interpreter(m, api, given);
-    return fmi2OK;
+    place = (PythonPlace *)calloc(1, sizeof *place);
+    if (place == NULL) return block_error(m, NULL, "out of memory");
+    if (given != NULL) {
+        status = resolve_given(m, given, place);
+    } else {
+        snprintf(place->library, sizeof place->library, "%s", PLANT_LIBPYTHON);
+        snprintf(place->home, sizeof place->home, "%s", PLANT_PYTHON_HOME);
+    }
+    if (status == fmi2OK) {
+        lib = dlopen(place->library, RTLD_NOW | RTLD_GLOBAL);
+        if (lib == NULL)
+            status = block_error(m, NULL,
+                                 "cannot load libpython %s (%s); set NAO_COSIM_PYTHON to a Python "
+                                 "with pymunk importable: its libpython, its python, a venv or "
+                                 "a prefix",
+                                 place->library, dlerror());
+        else if ((missing = resolve(api, lib)) != NULL)
+            status = block_error(m, NULL, "%s has no %s", place->library, missing);
+        else if (!api->Py_IsInitialized())
+            status = start_interpreter(m, api, place, given == NULL);
+    }
+    free(place);
+    return status;
 }
 
 /* --------------------------------------------------------------------- calling Python --- */
