@@ -2,9 +2,9 @@
 
     python -m controller_fmu.build [--out fmus] [BLOCK ...]
 
-Each FMU carries its C sources in sources/ (so any FMI tool can rebuild it) and a binary
-for this platform, compiled by fmpy.build.build_platform_binary (CMake and the system C
-compiler) with -std=c99 -Wall -Wextra -Werror.
+Each FMU carries its C sources in sources/ (so any FMI tool can rebuild it, `fmpy compile`
+among them) and binaries for Linux, Windows and macOS, all cross-compiled here by zig's C
+compiler with -std=c99 -Wall -Wextra -Werror (targets.py says which and why).
 
 MpcConstrained links the QP solver DAQP, compiled from its released sources: the build takes
 the daqp sdist from the package index (pip download, checked against a pinned SHA-256, kept
@@ -15,7 +15,6 @@ to the path of daqp-<version>.tar.gz to build without the package index.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import functools
 import hashlib
@@ -28,17 +27,17 @@ import tarfile
 import tempfile
 import uuid
 import zipfile
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import fmpy
-from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
 
 from controller_fmu import spec as specs
 from controller_fmu.spec import BLOCKS, SPEC_DIR
+from controller_fmu.targets import TARGETS, Target, compile_binaries
 
 HERE = Path(__file__).parent
 C_DIR = HERE / "c"
@@ -117,6 +116,7 @@ class Block:
     codes: list[dict] = field(default_factory=list)  # the code lists its Integers use
     sizes: dict[str, int] = field(default_factory=lambda: dict(specs.SIZES))
     fmi_version: int = 2  # the edition: 2 (FMI 2.0) or 3 (FMI 3.0)
+    targets: tuple[Target, ...] = TARGETS  # the platforms it is built for (targets.py)
 
     @property
     def files(self) -> list[str]:
@@ -711,24 +711,6 @@ def write_fmi3_files(block: Block, root: Path) -> None:
         shutil.copy(headers / name, root / "sources" / name)
 
 
-@contextlib.contextmanager
-def _redirected_output(log: Path) -> Iterator[None]:
-    """Send this process's stdout and stderr (and so CMake's and the compiler's) to log."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    with open(log, "wb") as f:
-        os.dup2(f.fileno(), 1)
-        os.dup2(f.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            os.close(saved[0])
-            os.close(saved[1])
-
-
 def build_block(name: str, out_dir: Path) -> Path:
     """Generate, compile and zip one controller FMU into out_dir; returns the .fmu path."""
     return build_fmu(load_block(name), out_dir)
@@ -751,16 +733,9 @@ def build_fmu(block: Block, out_dir: Path,
         write_fmu_tree(block, tree)
         if extra is not None:
             extra(tree)
-        (Path(tmp) / "cmake").mkdir()
-        log = Path(tmp) / "build.log"
-        try:
-            with _redirected_output(log):
-                build_platform_binary(tree, build_dir=Path(tmp) / "cmake", cmake_options={
-                    "CMAKE_C_FLAGS:STRING": C_FLAGS,
-                    "CMAKE_C_STANDARD_LIBRARIES:STRING": block.libraries,
-                })
-        except Exception as e:
-            raise RuntimeError(f"compiling {name} failed:\n{log.read_text()}") from e
+        extra_c = sorted(f for f in daqp_files() if f.endswith(".c")) if block.daqp else []
+        compile_binaries(tree, name, [*block.c_files, *extra_c], block.fmi_version,
+                         C_FLAGS, block.libraries, block.targets, Path(tmp) / "build.log")
         target = edition_dir(out_dir, block.fmi_version) / f"{name}.fmu"
         with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zf:
             for path in sorted(tree.rglob("*")):
@@ -788,7 +763,10 @@ def build_cli(argv: list[str] | None, doc: str,
         parser.error(f"unknown block(s) {', '.join(unknown)}; choose from {', '.join(builders)}")
     for name in args.names or builders:
         for path in builders[name](args.out):
-            print(f"built {path} ({fmpy.platform})")
+            with zipfile.ZipFile(path) as zf:
+                folders = sorted({n.split("/")[1] for n in zf.namelist()
+                                  if n.startswith("binaries/") and n.count("/") == 2})
+            print(f"built {path} ({', '.join(folders)})")
     return 0
 
 

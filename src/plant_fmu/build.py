@@ -9,7 +9,8 @@ The build:
   build (so two builds, or the project's own plant_fmu, never shadow each other in a host);
 - records in sources/plant_config.h the libpython, PYTHONHOME and site-packages of the
   Python running the build, which a C host's instance loads (see c/plant.c);
-- compiles with fmpy.build.build_platform_binary and checks the FMU with fmpy's validator.
+- compiles for Linux (glibc >= 2.17) with zig's C compiler (controller_fmu.targets) and
+  checks the FMU with fmpy's validator.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import sysconfig
 from pathlib import Path
 
 from controller_fmu.build import block_from_spec, build_cli, build_fmu
+from controller_fmu.targets import LINUX
 from plant_fmu.fmu import spec
 
 HERE = Path(__file__).resolve().parent
@@ -71,6 +73,7 @@ def build(out: Path) -> Path:
     block.shared = GLUE
     block.external = True
     block.libraries = "-lm -ldl"
+    block.targets = (LINUX,)  # plant.c loads libpython with dlopen: Linux only
     package = "nao_sagittal_" + block.guid.strip("{}").replace("-", "")[:16]
 
     def add_resources(tree: Path) -> None:

@@ -19,7 +19,7 @@
  * violation, 2 on a usage or loading problem.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
+#include "dl.h"
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -81,16 +81,19 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
         fprintf(stderr, "  [%d %s] %s\n", (int)status, category, message);
 }
 
-static fmi3Status post(Inst *in, fmi3Status st, unsigned long before, const char *what,
-                       int must_fail, int line) {
-    const int logged = in == NULL || in->messages != before;
+/* The instance's message count just before the call POST makes (see fmi_abuse.c). */
+static unsigned long logs_before;
+
+static fmi3Status post(Inst *in, fmi3Status st, const char *what, int must_fail, int line) {
+    const int logged = in == NULL || in->messages != logs_before;
     if (!check_status(line, what, (int)st, 4, must_fail, in != NULL ? hstate_name[in->state] : "-",
                       logged))
         return fmi3Fatal;
     return st;
 }
 #define POST(in, call, what, must_fail) \
-    post((in), (call), (in) != NULL ? (in)->messages : 0, (what), (must_fail), __LINE__)
+    post((in), (logs_before = (in) != NULL ? (in)->messages : 0, (call)), (what), (must_fail), \
+         __LINE__)
 
 
 static size_t size_of(const Inst *in, fmi3ValueReference vr) {

@@ -17,7 +17,7 @@
  * exits 1 on any violation, 2 on a usage or loading problem.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
+#include "dl.h"
 #include <float.h>
 #include <limits.h>
 #include <math.h>
@@ -105,9 +105,13 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
         fprintf(stderr, "  [%s %d %s] %s\n", name, (int)status, category, text);
 }
 
+/* The instance's message count just before the call POST makes: the call's argument is a
+ * comma expression that takes it first (the order in which a function's arguments are
+ * evaluated is unspecified: clang evaluates the call before a count passed beside it). */
+static unsigned long logs_before;
+
 /* Common check for a status returned by a call on instance `in` (NULL: an invalid handle). */
-static fmi2Status post(Inst *in, fmi2Status st, unsigned long logs_before, const char *what,
-                       int must_fail, int line) {
+static fmi2Status post(Inst *in, fmi2Status st, const char *what, int must_fail, int line) {
     const int logged = in == NULL || !in->has_logger || in->env.messages != logs_before;
     if (!check_status(line, what, (int)st, 5, must_fail, in != NULL ? hstate_name[in->state] : "-",
                       logged))
@@ -117,7 +121,8 @@ static fmi2Status post(Inst *in, fmi2Status st, unsigned long logs_before, const
     return st;
 }
 #define POST(in, call, what, must_fail) \
-    post((in), (call), (in) != NULL ? (in)->env.messages : 0, (what), (must_fail), __LINE__)
+    post((in), (logs_before = (in) != NULL ? (in)->env.messages : 0, (call)), (what), \
+         (must_fail), __LINE__)
 
 /* --------------------------------------------------------------------- random --- */
 

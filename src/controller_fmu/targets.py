@@ -1,0 +1,97 @@
+"""The platforms every FMU is built for, from this one machine, with zig's C compiler (the
+`ziglang` package: `python -m ziglang cc`, a clang with the C libraries of every target).
+
+| zig target | FMI 2.0 folder | FMI 3.0 folder | binary |
+|---|---|---|---|
+| x86_64-linux-gnu.2.17 | linux64 | x86_64-linux | .so, for glibc >= 2.17 |
+| x86_64-windows-gnu | win64 | x86_64-windows | .dll (PE32+, UCRT) |
+| x86_64-macos | darwin64 | x86_64-darwin | .dylib (Mach-O) |
+| aarch64-macos | (none in FMI 2.0) | aarch64-darwin | .dylib (Mach-O) |
+
+zig builds the Linux binary too, so that what the tests run is what ships, for a glibc
+older than the build machine's (gcc links against the machine's own: the plant's dlopen then
+needs glibc 2.34). Every binary is compiled with the same flags as before (build.py's C_FLAGS,
+-Werror included) plus `-ffp-contract=off` (clang fuses a*b+c into one rounding where the
+target has FMA, AArch64 and the Macs' x86-64 among them; gcc in C99 mode does not) and
+without debug information.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import fmpy
+
+
+@dataclass(frozen=True)
+class Target:
+    """One platform: zig's target, the FMI 2.0 and 3.0 binaries/ folders, the extension."""
+
+    zig: str
+    fmi2: str | None
+    fmi3: str
+    extension: str
+
+    def folder(self, fmi_version: int) -> str | None:
+        """The binaries/ folder of an edition (None: FMI 2.0 has no name for it)."""
+        return self.fmi2 if fmi_version == 2 else self.fmi3
+
+
+TARGETS = (
+    Target("x86_64-linux-gnu.2.17", "linux64", "x86_64-linux", ".so"),
+    Target("x86_64-windows-gnu", "win64", "x86_64-windows", ".dll"),
+    Target("x86_64-macos", "darwin64", "x86_64-darwin", ".dylib"),
+    Target("aarch64-macos", None, "aarch64-darwin", ".dylib"),
+)
+LINUX = TARGETS[0]
+"""The target the tests run (this machine's)."""
+EXTRA_FLAGS = ("-ffp-contract=off", "-g0", "-fPIC", "-shared")
+FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+
+
+def zig_cc() -> list[str]:
+    """The command of zig's C compiler (the ziglang package of this Python)."""
+    try:
+        import ziglang  # noqa: F401  (only to tell whether it is installed)
+    except ImportError as e:
+        raise RuntimeError("zig's C compiler is missing: pip install ziglang "
+                           "(a dependency of this project; `make setup` installs it)") from e
+    return [sys.executable, "-m", "ziglang", "cc"]
+
+
+def compile_binaries(tree: Path, identifier: str, sources: list[str], fmi_version: int,
+                     flags: str, libraries: str, targets: tuple[Target, ...] = TARGETS,
+                     log: Path | None = None) -> list[Path]:
+    """Compile the C files `sources` of the unzipped FMU `tree` (in sources/, which is also
+    the include folder, with FMPy's FMI headers) into binaries/<folder>/<identifier><ext> for
+    each target with a folder in this FMI version. `flags` and `libraries` are build.py's
+    compiler flags and libraries. Returns the binaries; RuntimeError with the compiler's
+    output (also appended to `log`) when one fails."""
+    built = []
+    src = tree / "sources"
+    for target in targets:
+        folder = target.folder(fmi_version)
+        if folder is None:
+            continue
+        out = tree / "binaries" / folder / f"{identifier}{target.extension}"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        libs = [lib for lib in libraries.split() if target is LINUX or lib != "-ldl"]
+        cmd = [*zig_cc(), "-target", target.zig, *flags.split(), *EXTRA_FLAGS, f"-I{src}",
+               "-isystem", str(FMI_HEADERS), *(str(src / s) for s in sources), "-o", str(out),
+               *libs]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if log is not None:
+            with log.open("a") as f:
+                f.write(" ".join(cmd) + "\n" + done.stdout + done.stderr)
+        if done.returncode != 0:
+            raise RuntimeError(f"zig cc -target {target.zig} failed for {identifier}:\n"
+                               f"{done.stderr[-4000:]}")
+        for junk in out.parent.iterdir():  # the linker's import library (.lib) on Windows
+            if junk != out:
+                junk.unlink() if junk.is_file() else shutil.rmtree(junk)
+        built.append(out)
+    return built
