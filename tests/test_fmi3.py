@@ -180,6 +180,20 @@ def test_the_description_holds_the_fmi2_edition_in_fmi3_types(name: str) -> None
     assert {u.name for u in md3.unitDefinitions} >= {u.name for u in md2.unitDefinitions}
 
 
+@pytest.mark.parametrize("name", BLOCKS)
+def test_structural_parameters_are_declared_before_the_arrays_they_size(name: str) -> None:
+    """A host reads ModelVariables in order: the size of an array must be known when the
+    array comes (fmusim crashed on GaitPlanner while `horizon` came last)."""
+    md = read_model_description(str(fmu3_file(name)))
+    seen: set[str] = set()
+    for v in md.modelVariables:
+        for dim in v.dimensions or []:
+            if dim.variable is not None:
+                assert dim.variable.name in seen, f"{v.name} is sized by {dim.variable.name}, " \
+                                                  "declared after it"
+        seen.add(v.name)
+
+
 # --------------------------------------------------------------------- state machine
 
 

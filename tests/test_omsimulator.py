@@ -79,3 +79,19 @@ def test_omsimulator_python_api_runs_the_system(oms: Path, system: str, tmp_path
                           env={**CLEAN_ENV, "PYTHONPATH": str(oms / "lib")}, timeout=600)
     assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
     assert_agree(read_oms(result), system)
+
+
+def test_omsimulator_cannot_run_the_fmi3_system_and_still_exits_0(oms: Path,
+                                                                   tmp_path: Path) -> None:
+    """OMSimulator 3.0 has no signal for an element of an FMI 3.0 array (docs/interfaces.md):
+    the FMI 3.0 system fails to initialize, yet the command line exits 0. When this fails,
+    OMSimulator has learnt arrays: run the system there and update the docs."""
+    done = subprocess.run([str(oms / "bin" / "OMSimulator"), "--stopTime=1",
+                           f"--resultFile={tmp_path / 'result.csv'}",
+                           str(ROOT / "fmus" / "walk_mpc_fmi3.ssp")],
+                          capture_output=True, text=True, env=CLEAN_ENV, cwd=tmp_path,
+                          timeout=600)
+    log = done.stdout + done.stderr
+    assert done.returncode == 0
+    assert 'Unknown signal "walk_mpc_fmi3.root.gait.zmp_preview[' in log, log[-3000:]
+    assert "0 errors" not in log

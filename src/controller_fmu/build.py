@@ -565,14 +565,18 @@ def fmi3_block(block: Block) -> Block:
 
 
 def fmi3_variables(block: Block) -> list[Variable3]:
-    """The block's FMI 3.0 variables in spec order, value references from 1 (0 is time).
-    Arrays of PREVIEW_LENGTH elements are sized by `horizon`, whose max may not exceed it."""
+    """The block's FMI 3.0 variables, value references from 1 (0 is time): the structural
+    parameter `horizon` first, then the others in spec order. Arrays of PREVIEW_LENGTH elements
+    are sized by `horizon`, whose max may not exceed it. (A host reads the variables in order
+    and sizes an array by a structural parameter it has already read: fmusim crashed on a
+    GaitPlanner whose `horizon` came after the arrays.)"""
     from controller_fmu import PREVIEW_LENGTH
 
     groups: dict[str, list[Variable]] = {}
     for v in block.variables:
         groups.setdefault(v.name.split("[")[0], []).append(v)
-    out = [Variable3(elements, vr) for vr, elements in enumerate(groups.values(), start=1)]
+    ordered = sorted(groups.values(), key=lambda elements: elements[0].name != HORIZON)
+    out = [Variable3(elements, vr) for vr, elements in enumerate(ordered, start=1)]
     for v in out:
         v.sized = v.is_array and len(v.elements) == PREVIEW_LENGTH
         horizon = block.by_name(HORIZON) if v.sized else None
