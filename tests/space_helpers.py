@@ -7,9 +7,11 @@ benchmarks/bench_space.py."""
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
 import subprocess
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -124,9 +126,17 @@ def compile_replay(exe: Path, optimize: str = "-O2") -> Path:
     (build / "plant_constants.h").write_text(native.constants_header())
     include = [f"-I{d}" for d in (build, *native.include_dirs())]
     sources = [REPLAY_SOURCE, native.HERE / "c" / "nao_space.c", *native.munk2d_sources()]
-    subprocess.run(["cc", optimize, *native.MUNK2D_FLAGS, *native.define_flags(), *include,
-                    *map(str, sources), "-o", str(exe), "-lm"],
-                   check=True, capture_output=True, text=True)
+    objects = [build / f"{source.stem}.o" for source in sources]
+
+    def compile_one(source: Path, obj: Path) -> None:
+        subprocess.run(["cc", optimize, *native.MUNK2D_FLAGS, *native.define_flags(), *include,
+                        "-c", str(source), "-o", str(obj)],
+                       check=True, capture_output=True, text=True)
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        list(pool.map(compile_one, sources, objects))
+    subprocess.run(["cc", *map(str, objects), "-o", str(exe), "-lm"], check=True,
+                   capture_output=True, text=True)
     return exe
 
 

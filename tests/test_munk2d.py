@@ -45,6 +45,7 @@ def test_the_pin_is_the_pymunk_whose_engine_is_vendored() -> None:
     assert "pymunk 7.4.0" in text
 
 
+@pytest.mark.slow  # compiling Munk2D takes 5-20 s on 2 shared cores, each run 1-8 s
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_munk2d_steps_the_plants_space_as_pymunk_bit_for_bit(scenario: str, exe: Path,
                                                               tmp_path: Path) -> None:
