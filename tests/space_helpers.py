@@ -117,10 +117,14 @@ def recording() -> Iterator[Trace]:
         yield trace
 
 
-def compile_replay(exe: Path, optimize: str = "-O2") -> Path:
+def compile_replay(exe: Path, optimize: str = "-O2", target: str | None = None) -> Path:
     """tests/c/space_replay.c with nao_space.c and the vendored Munk2D, compiled as the native
-    plant compiles them (plant_fmu.native: defines and -ffp-contract=off)."""
-    if shutil.which("cc") is None:
+    plant compiles them (plant_fmu.native: defines and -ffp-contract=off): by `cc`, or for a
+    zig target (controller_fmu.targets) by zig's C compiler."""
+    from controller_fmu.targets import zig_cc
+
+    cc = ["cc"] if target is None else [*zig_cc(), "-target", target]
+    if target is None and shutil.which("cc") is None:
         raise RuntimeError("no C compiler `cc` on PATH")
     build = exe.parent
     (build / "plant_constants.h").write_text(native.constants_header())
@@ -129,25 +133,27 @@ def compile_replay(exe: Path, optimize: str = "-O2") -> Path:
     objects = [build / f"{source.stem}.o" for source in sources]
 
     def compile_one(source: Path, obj: Path) -> None:
-        subprocess.run(["cc", optimize, *native.MUNK2D_FLAGS, *native.define_flags(), *include,
-                        "-c", str(source), "-o", str(obj)],
+        ours = [] if native.MUNK2D in source.parents else ["-Wall", "-Wextra", "-Werror"]
+        subprocess.run([*cc, optimize, *native.MUNK2D_FLAGS, *native.define_flags(), *ours,
+                        *include, "-c", str(source), "-o", str(obj)],
                        check=True, capture_output=True, text=True)
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         list(pool.map(compile_one, sources, objects))
-    subprocess.run(["cc", *map(str, objects), "-o", str(exe), "-lm"], check=True,
+    subprocess.run([*cc, *map(str, objects), "-o", str(exe), "-lm"], check=True,
                    capture_output=True, text=True)
     return exe
 
 
-def replay(exe: Path, trace: Trace, folder: Path, repeat: int = 0) -> tuple[np.ndarray, str]:
-    """Run the C replay of a trace: (its states, one row per substep and the first after
-    building; what it printed)."""
+def replay(exe: Path, trace: Trace, folder: Path, repeat: int = 0,
+           runner: tuple[str, ...] = ()) -> tuple[np.ndarray, str]:
+    """Run the C replay of a trace (through `runner`, e.g. wine): (its states, one row per
+    substep and the first after building; what it printed)."""
     params = folder / "space.params"
     params.write_text("".join(f"{k} {float(v).hex()}\n" for k, v in trace.params.items()))
     np.asarray(trace.records, dtype=np.float64).tofile(folder / "space.trace")
     out = folder / "space.out"
-    done = subprocess.run([str(exe), str(params), str(folder / "space.trace"), str(out),
+    done = subprocess.run([*runner, str(exe), str(params), str(folder / "space.trace"), str(out),
                            str(repeat)], capture_output=True, text=True, timeout=600)
     if done.returncode != 0:
         raise RuntimeError(f"space_replay failed ({done.returncode}): {done.stderr}")

@@ -7,6 +7,7 @@ engine (manylinux, gcc 14, its own flags), stepped from Python."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -61,3 +62,36 @@ def test_munk2d_steps_the_plants_space_as_pymunk_bit_for_bit(scenario: str, exe:
                            f"{ours[tuple(bad[0])]!r} != pymunk {theirs[tuple(bad[0])]!r}")
     # the run moved: the trunk left its initial state
     assert np.ptp(theirs[:, 1]) > 1e-3
+
+
+@pytest.mark.slow
+def test_the_windows_build_under_wine_agrees_with_pymunk(tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Munk2D cross-compiled by zig for x86_64-windows-gnu (the Windows edition's compiler
+    and flags), run under Wine, against pymunk on Linux: the maths libraries differ in the
+    last bit (measured: bit for bit over the walk, within 1e-13 after a pivot and a fall)."""
+    if shutil.which("wine") is None:
+        pytest.skip("Wine is not installed: the Windows build is not run")
+    exe = compile_replay(tmp_path / "space_replay.exe", target="x86_64-windows-gnu")
+    monkeypatch.setenv("WINEDEBUG", "-all")
+    for name in ("rocking on the compliant ankle after a 12 N push",
+                 "a fall after a 40 N push, the trunk's box landing"):
+        arguments, _ = SCENARIOS[name]
+        with recording() as trace:
+            closed_loop(**arguments)
+        ours, _ = replay(exe, trace, tmp_path, runner=("wine",))
+        theirs = np.array(trace.states)
+        assert ours.shape == theirs.shape
+        assert float(np.max(np.abs(ours - theirs))) <= 1e-9, name
+
+
+@pytest.mark.slow
+def test_munk2d_cross_compiles_for_apple_silicon(tmp_path: Path) -> None:
+    """The target where -ffp-contract=off matters most (AArch64 has fused multiply-add) and
+    CP_USE_CGTYPES=0 is needed (no Apple SDK here): it compiles and links into a Mach-O arm64
+    executable. (No macOS host runs it.)"""
+    from tests.test_platforms import binary_kind
+
+    exe = compile_replay(tmp_path / "space_replay", target="aarch64-macos")
+    kind = binary_kind(exe.read_bytes())
+    assert kind[:2] == ("Mach-O", 0x0100000C)

@@ -124,11 +124,21 @@ static void replay(NaoSpace *s, const double *trace, long records, FILE *out) {
     }
 }
 
+#ifdef _WIN32
+#include <windows.h>
+static double seconds(void) {
+    LARGE_INTEGER count, frequency;
+    QueryPerformanceCounter(&count);
+    QueryPerformanceFrequency(&frequency);
+    return (double)count.QuadPart / (double)frequency.QuadPart;
+}
+#else
 static double seconds(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
+#endif
 
 int main(int argc, char **argv) {
     NaoSpaceParams p;

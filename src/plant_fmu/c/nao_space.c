@@ -21,14 +21,15 @@ static cpBody *body_new(cpFloat mass, cpFloat moment) {
 
 static cpShape *circle_new(cpBody *body, cpFloat radius, cpVect offset) {
     cpCircleShape *c = cpCircleShapeAlloc();
-    return c != NULL ? cpCircleShapeInit(c, body, radius, offset) : NULL;
+    return c != NULL ? (cpShape *)cpCircleShapeInit(c, body, radius, offset) : NULL;
 }
 
 static cpShape *box_new(cpBody *body, const cpVect corners[4]) {
     /* pymunk.Poly(body, vertices): transform identity, radius 0 */
     cpPolyShape *poly = cpPolyShapeAlloc();
-    return poly != NULL ? cpPolyShapeInit(poly, body, 4, corners, cpTransformIdentity, 0.0)
-                        : NULL;
+    return poly != NULL
+               ? (cpShape *)cpPolyShapeInit(poly, body, 4, corners, cpTransformIdentity, 0.0)
+               : NULL;
 }
 
 /* bodies.py _Foot.__init__'s shape settings */
@@ -67,16 +68,17 @@ static int build_foot(NaoSpace *s, int k, const NaoSpaceParams *p, double x0,
     pivot = cpPivotJointAlloc();
     gear = cpGearJointAlloc();
     spring = cpDampedRotarySpringAlloc();
-    s->joint[k][NAO_PIVOT] = pivot != NULL ? cpPivotJointInit(pivot, trunk, body,
-                                                              cpv(0.0, -p->com_height),
-                                                              cpv(0.0, 0.0))
+    s->joint[k][NAO_PIVOT] = pivot != NULL ? (cpConstraint *)cpPivotJointInit(
+                                                 pivot, trunk, body, cpv(0.0, -p->com_height),
+                                                 cpv(0.0, 0.0))
                                            : NULL;
-    s->joint[k][NAO_GEAR] = gear != NULL ? cpGearJointInit(gear, trunk, body, 0.0, 1.0) : NULL;
-    s->joint[k][NAO_SPRING] = spring != NULL
-                                  ? cpDampedRotarySpringInit(spring, trunk, body, 0.0,
-                                                             p->ankle_stiffness,
-                                                             p->ankle_damping)
-                                  : NULL;
+    s->joint[k][NAO_GEAR] =
+        gear != NULL ? (cpConstraint *)cpGearJointInit(gear, trunk, body, 0.0, 1.0) : NULL;
+    s->joint[k][NAO_SPRING] =
+        spring != NULL ? (cpConstraint *)cpDampedRotarySpringInit(spring, trunk, body, 0.0,
+                                                                  p->ankle_stiffness,
+                                                                  p->ankle_damping)
+                       : NULL;
     for (j = 0; j < NAO_JOINTS; j++) {
         if (s->joint[k][j] == NULL) return -1;
         cpConstraintSetCollideBodies(s->joint[k][j], cpFalse);
