@@ -8,13 +8,15 @@ from pathlib import Path
 
 import numpy as np
 
+from plant_fmu.build import PYTHON_SOURCES
 from plant_fmu.model import NaoParams, NaoSagittal, PlantInputs
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_PATH = ROOT / "fmus" / "NaoSagittal.fmu"
 PLANT_DIR = ROOT / "src" / "plant_fmu"
-SOURCES = [*sorted(PLANT_DIR.glob("*.py")), *sorted((PLANT_DIR / "c").glob("*")),
-           PLANT_DIR / "requirements.txt"]
+SOURCES = [*(PLANT_DIR / name for name in PYTHON_SOURCES), PLANT_DIR / "build.py",
+           PLANT_DIR / "c" / "plant.c", PLANT_DIR / "requirements.txt"]
+"""What the pymunk plant FMU is built from (not the native plant's files beside them)."""
 T = 0.01  # communication step (s)
 
 
