@@ -9,6 +9,7 @@ variables stored after them (gain_state, gain_disturbance, ...), which the compa
 from __future__ import annotations
 
 import copy
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,8 @@ import pytest
 from fmpy import read_model_description
 
 from controller_fmu import GaitPlanner, Mpc, MpcConstrained, PreviewControl, spec
-from controller_fmu.build import block_from_spec, build_fmu, load_block
+from controller_fmu.build import Block, block_from_spec, build_fmu, load_block
+from controller_fmu.targets import LINUX
 from orchestrator.instance import FmuInstance
 from tests.controller_helpers import GENERATOR_OUTPUTS, T, step_through
 
@@ -29,7 +31,13 @@ STEPS = 250
 def built(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     out = tmp_path_factory.mktemp("fmus")
     names = ("GaitPlanner", "Mpc", "PreviewControl", "MpcConstrained")
-    return {name: build_fmu(load_block(name, {"PREVIEW_LENGTH": N}), out) for name in names}
+    return {name: build_fmu(linux_only(load_block(name, {"PREVIEW_LENGTH": N})), out)
+            for name in names}
+
+
+def linux_only(block: Block) -> Block:
+    """The block built for this platform only (the one these tests run)."""
+    return dataclasses.replace(block, targets=(LINUX,))
 
 
 def plan(k: int) -> dict:
@@ -109,4 +117,4 @@ def test_an_array_shorter_than_the_loop_over_it_does_not_compile(tmp_path: Path)
             entry["count"] = N
     block = block_from_spec(tables, text + "short", "GaitPlanner (test)")
     with pytest.raises(RuntimeError, match="static_assert_support_min_preview_length"):
-        build_fmu(block, tmp_path)
+        build_fmu(linux_only(block), tmp_path)
