@@ -46,6 +46,9 @@ RESULT_COLUMNS = ["fallen", "theta_max_rad", "theta_final_rad", "time_of_fall_s"
                   "zmp_rms_error_m", "wall_s", "error"]
 SCHEDULER_TIMEOUT_S = 5.0  # how long to try to reach a --scheduler before refusing it (s)
 FINAL_WINDOW_S = 1.0  # theta_final_rad: max |theta| over this last stretch of a run (s)
+# A local cluster left without a worker this long (its nannies could not restart them) has
+# its pending cases failed, instead of waiting for ever (s)
+NO_WORKER_S = 30.0
 
 
 def parse_vary(text: str) -> tuple[str, list[float]]:
@@ -328,6 +331,7 @@ class Sweep:
             future = client.submit(self.task, spec, case, pure=False)
             pending[future.key] = (future, case)
         failures = 0
+        watchdog = _NoWorkerWatchdog(client, pending)
         try:
             done_iter = as_completed([fut for fut, _ in pending.values()], with_results=False)
             for future in done_iter:
@@ -335,10 +339,12 @@ class Sweep:
                 try:
                     row = future.result()
                 except Exception as e:  # the worker died (killed, segfault): only this case
+                    why = watchdog.reason if future.cancelled() and watchdog.reason else \
+                        f"{type(e).__name__}: {e}"
                     row = {**case, "fallen": None, "theta_max_rad": None,
                            "theta_final_rad": None, "time_of_fall_s": None,
                            "zmp_rms_error_m": None, "wall_s": None,
-                           "error": f"{type(e).__name__}: {e}".replace("\n", " ")}
+                           "error": why.replace("\n", " ")}
                 failures += bool(row["error"])
                 self.rows.append(row)
                 if writer:
@@ -350,10 +356,49 @@ class Sweep:
             client.cancel([fut for fut, _ in pending.values()])
             raise
         finally:
+            watchdog.stop()
             bar.close()
             if f:
                 f.close()
         return self.rows
+
+
+class _NoWorkerWatchdog:
+    """On a local cluster (client.cluster set), a thread that cancels the pending futures once
+    the cluster has had no worker for NO_WORKER_S: a worker that dies is restarted by its
+    nanny, but a nanny that fails to restart it (seen on a loaded machine) left the sweep
+    waiting for ever. A remote scheduler's workers may join at any time: not watched."""
+
+    def __init__(self, client: Client, pending: dict) -> None:
+        import threading
+
+        self.reason = ""
+        self._done = threading.Event()
+        self._thread = None
+        if getattr(client, "cluster", None) is not None:
+            self._thread = threading.Thread(target=self._watch, args=(client, pending),
+                                            name="sweep-no-worker-watchdog", daemon=True)
+            self._thread.start()
+
+    def _watch(self, client: Client, pending: dict) -> None:
+        since = None
+        while not self._done.wait(min(1.0, NO_WORKER_S / 4)):
+            try:
+                workers = len(client.scheduler_info().get("workers", {}))
+            except Exception:  # the client is closing: nothing to watch
+                return
+            now = time.monotonic()
+            since = None if workers else (since or now)
+            if since is not None and now - since >= NO_WORKER_S:
+                self.reason = (f"no worker left: the local cluster had none for "
+                               f"{NO_WORKER_S:g} s, its nannies could not restart them")
+                client.cancel([fut for fut, _ in list(pending.values())])
+                return
+
+    def stop(self) -> None:
+        self._done.set()
+        if self._thread is not None:
+            self._thread.join()
 
 
 def _progress(total: int, enabled: bool) -> tqdm:

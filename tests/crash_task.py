@@ -11,3 +11,11 @@ def crash_on_two(spec: SweepSpec | str, case: dict) -> dict:
     if case.get("push.force") == 2.0:
         os._exit(139)
     return run_case(spec, case)
+
+
+def sleep_a_minute(spec: SweepSpec | str, case: dict) -> dict:
+    """A case that takes a minute (for a test that takes the workers away meanwhile)."""
+    import time
+
+    time.sleep(60)
+    return run_case(spec, case)

@@ -149,3 +149,30 @@ def test_a_dying_worker_loses_only_its_case(tmp_path: Path) -> None:
     assert sorted(by_force) == [1.0, 2.0, 3.0, 4.0]
     assert "KilledWorker" in by_force[2.0]["error"]
     assert all(by_force[f]["error"] == "" for f in (1.0, 3.0, 4.0))
+
+
+@pytest.mark.slow
+def test_a_local_cluster_left_without_workers_fails_its_cases_instead_of_waiting(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import threading
+
+    from orchestrator import sweep as sweep_module
+    from orchestrator.sweep import Sweep, spec_for, start_client
+    from tests.crash_task import sleep_a_minute
+
+    monkeypatch.setattr(sweep_module, "NO_WORKER_S", 2.0)
+    spec = spec_for(ROOT / "fmus" / "walk_mpc.ssp", [], stop_time=1.0)
+    client, cluster = start_client(1, None)
+    try:  # the nanny cannot bring the worker back: as when its restarts fail
+        threading.Timer(2.0, cluster.scale, args=(0,)).start()
+        sweep = Sweep(spec, [("push.force", [1.0, 2.0])], tmp_path / "s.csv",
+                      task=sleep_a_minute)
+        t0 = time.monotonic()
+        rows = sweep.run(client, progress=False)
+        waited = time.monotonic() - t0
+    finally:
+        client.close()
+        cluster.close()
+    assert waited < 50, waited  # not the minute the cases take, nor for ever
+    assert sorted(r["push.force"] for r in rows) == [1.0, 2.0]
+    assert all(r["error"].startswith("no worker left") for r in rows), rows
