@@ -789,10 +789,25 @@ def test_28_no_room_in_tmpdir_names_the_archive_and_leaves_nothing(tmp_path: Pat
     assert list(tmp.iterdir()) == []
 
 
+def _once_numpy_loads(proc: subprocess.Popen, timeout: float = 60) -> None:
+    """Until the child has mapped NumPy's core library: it runs our code (the command line
+    imports NumPy lazily, after its own start-up), and is importing NumPy and FMPy."""
+    deadline = time.monotonic() + timeout
+    maps = Path(f"/proc/{proc.pid}/maps")
+    while time.monotonic() < deadline and proc.poll() is None:
+        if "_multiarray_umath" in maps.read_text():
+            return
+        time.sleep(0.001)
+    pytest.fail(f"the child never loaded NumPy (exit {proc.poll()})")
+
+
 def test_28_ctrl_c_at_the_start_gives_no_traceback(tmp_path: Path) -> None:
-    """SIGINT within the first 0.2 s (while NumPy and FMPy are imported) gave a traceback."""
-    for delay in (0.1, 0.2, 0.3):
+    """SIGINT while NumPy and FMPy are imported (the first 0.2 s) gave a traceback. Timed
+    from NumPy's loading, not from the start: before the package's first line runs
+    (Python's own start-up, a loaded machine makes it long) Python answers Ctrl-C itself."""
+    for delay in (0.0, 0.05, 0.1):
         proc = cli_process(["run", str(CONTROLLERS), "--stop-time", "1"], tmp_path)
+        _once_numpy_loads(proc)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
