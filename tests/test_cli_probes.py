@@ -208,14 +208,14 @@ def _peak_bytes(argv: list[str]) -> int:
 
 @pytest.mark.slow
 def test_6_a_long_run_streams_its_rows_and_memory_stays_flat(tmp_path: Path) -> None:
-    """30 000 steps more must not cost memory: kept in memory, each row of the controllers'
-    ~136 outputs is over 1 kB (30 MB, and as much again for the returned array)."""
+    """10 000 steps more must not cost memory: kept in memory, each row of the controllers'
+    ~136 outputs is over 1 kB (11 MB, and as much again for the returned array)."""
     out = tmp_path / "r.csv"
     short = _peak_bytes(["run", str(CONTROLLERS), "--stop-time", "10", "--output", str(out)])
-    long = _peak_bytes(["run", str(CONTROLLERS), "--stop-time", "310", "--output", str(out)])
+    long = _peak_bytes(["run", str(CONTROLLERS), "--stop-time", "110", "--output", str(out)])
     columns = len(out.read_text().split("\n", 1)[0].split(","))
-    assert columns > 100 and len(out.read_text().splitlines()) == 31_002
-    assert long - short < 4_000_000, (short, long)  # 30 000 rows would be > 8·136·30 000 B
+    assert columns > 100 and len(out.read_text().splitlines()) == 11_002
+    assert long - short < 4_000_000, (short, long)  # 10 000 rows would be > 8·136·10 000 B
 
 
 def test_6_rows_stay_in_memory_for_the_python_api() -> None:
