@@ -44,7 +44,7 @@ def walk(block: type, world_frame: bool = False, disturbance: bool = True,
     for k in range(round(seconds / T)):
         t = (k + 1) * T
         plan = gait.outputs(t)
-        inputs = {"zmp_preview": plan["zmp_preview"],
+        inputs = {"zmp_preview": plan["zmp_preview"], "preview_time": plan["plan_time"],
                   "com_x_meas": sensed["com_x" if world_frame else "com_x_servo"],
                   "com_vx_meas": sensed["com_vx"], "com_ax_meas": sensed["com_ax"],
                   "pivoting": bool(sensed["pivoting"])}

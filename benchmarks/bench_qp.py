@@ -136,7 +136,11 @@ def record(case: Case, force: float) -> Recording:
     for k in range(round(case.seconds / T)):
         t = (k + 1) * T
         plan = gait_outputs(case.gait, t)
-        previews = (plan["zmp_preview"], plan["support_min_preview"], plan["support_max_preview"])
+        # the previews as the block aligns them with its prediction rows (the plan at the
+        # step's start, t − T; the block's own shift, docs/controllers.md#preview-timing)
+        aligned = gait_outputs(case.gait, t - T)
+        previews = (aligned["zmp_preview"], aligned["support_min_preview"],
+                    aligned["support_max_preview"])
         measured = np.array([sensed["com_x"], sensed["com_vx"], sensed["com_ax"]]) if plant \
             else None
         pivoting = bool(sensed.get("pivoting", False))

@@ -41,7 +41,8 @@ def run_direct(seconds: float) -> list[float]:
         t = (k + 1) * T
         plan = gait.outputs(t)
         force = push.push_force(t)
-        m = mpc.step({"zmp_preview": plan["zmp_preview"], "com_x_meas": sensed["com_x"],
+        m = mpc.step({"zmp_preview": plan["zmp_preview"], "preview_time": plan["plan_time"],
+                      "com_x_meas": sensed["com_x"],
                       "com_vx_meas": sensed["com_vx"], "com_ax_meas": sensed["com_ax"]})
         cmd = am_command(am, sensed, m)
         plant.step(plant_inputs(cmd, plan, force), T)

@@ -301,10 +301,10 @@ def _catch_signals(caught: list[int]) -> dict[int, signal.Handlers]:
 def jacobi_refusals(system: System) -> list[str]:
     """List the components a Jacobi master (either) must not run, one line each.
 
-    That is a CoM generator with feedback = anchored. Its command is anchored on the plant's
-    state at the start of the step the plant is about to take; under Jacobi the command
-    reaches the plant one or more steps later, so the servo starts every step away from it,
-    which is what makes `replace` unstable and what the block's loop analysis
+    That is a CoM generator with feedback = anchored or observer. Its command is anchored on
+    the plant's state at the start of the step the plant is about to take; under Jacobi the
+    command reaches the plant one or more steps later, so the servo starts every step away
+    from it, which is what makes `replace` unstable and what the block's loop analysis
     (spectral_radius) does not cover (docs/controllers.md#feedback).
     """
     refused = []
@@ -313,13 +313,15 @@ def jacobi_refusals(system: System) -> list[str]:
         var = variables.get("feedback")
         if var is None or var.type != "Enumeration" or var.declaredType is None:
             continue
-        # the value of item `anchored` in the FMU's own Enumeration type
-        anchored = [int(i.value) for i in var.declaredType.items if i.name == "anchored"]
-        if anchored and comp.parameters.get("feedback", var.start) in (anchored[0],
-                                                                        str(anchored[0])):
-            refused.append(f"component {name}: feedback = anchored cannot run under a Jacobi "
-                           "master (jacobi, jacobi-feedthrough: its command would reach the "
-                           "plant a step late); use the Gauss-Seidel master, or feedback = off")
+        value = comp.parameters.get("feedback", var.start)
+        # the values of items `anchored` and `observer` in the FMU's own Enumeration type
+        for item in var.declaredType.items:
+            if item.name in ("anchored", "observer") and value in (int(item.value),
+                                                                   str(item.value)):
+                refused.append(
+                    f"component {name}: feedback = {item.name} cannot run under a Jacobi "
+                    "master (jacobi, jacobi-feedthrough: its command would reach the plant a "
+                    "step late); use the Gauss-Seidel master, or feedback = off")
     return refused
 
 

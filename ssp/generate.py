@@ -49,6 +49,7 @@ LANE_Y = 1.0  # wires from the planner to the plant run under the CoM generator 
 def forward(cg: str) -> list[tuple[str, str, str, str]]:
     """Signal wires from the planner through the CoM generator and AM to the plant."""
     wires = [("gait", p, "com", p) for p in PREVIEW]
+    wires.append(("gait", "plan_time", "com", "preview_time"))
     if cg == "PreviewControl":
         wires.append(("gait", "zmp_ref", "com", "zmp_ref"))
     wires += [("com", s, "am", f"{s}_in") for s in ("com_x", "com_vx", "com_ax")]
@@ -72,14 +73,13 @@ def to_plant() -> list[tuple[str, str, str, str]]:
 
 def feedback(cg: str) -> list[tuple[str, str, str, str]]:
     """The plant's sensors back to AM and to the CoM generator (used with its feedback
-    replace or anchored): the measured CoM state (its position in the frame of com_x_cmd,
-    com_x_servo) and whether a sole is pivoting."""
+    replace, anchored or observer): the measured CoM state (its position in the frame of
+    com_x_cmd, com_x_servo), the CoP and whether a sole is pivoting."""
     wires = [("plant", "theta", "am", "theta"), ("plant", "theta_rate", "am", "theta_rate")]
     wires += [("plant", src, "com", f"{s}_meas") for src, s in
               (("com_x_servo", "com_x"), ("com_vx", "com_vx"), ("com_ax", "com_ax"))]
     wires.append(("plant", "pivoting", "com", "pivoting"))
-    if cg == "PreviewControl":
-        wires.append(("plant", "cop_x", "com", "zmp_meas"))
+    wires.append(("plant", "cop_x", "com", "zmp_meas"))
     return wires
 
 

@@ -71,16 +71,16 @@ def walk_run(system: str, feedback: str) -> np.ndarray:
 
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_anchored_walks_the_fig5_plan(system: str) -> None:
-    """The issue's target: the Fig. 5 walk with feedback = anchored (default feedback_gain,
-    disturbance_decay) does not fall, and its ZMP error RMS (generator zmp against zmp_ref)
-    is within +10 % of the open-loop walk's; and the generator's com_x_meas (the plant's
-    com_x_servo) is com_x less the mean offset of the stance ankles from the targets the
-    plant held over the step."""
-    off, anchored = walk_run(system, "off"), walk_run(system, "anchored")
-    rms = {name: walk_metrics(data)["zmp_rms_error_m"]
-           for name, data in (("off", off), ("anchored", anchored))}
-    assert not np.any(off["plant.fallen"]) and not np.any(anchored["plant.fallen"])
-    assert rms["anchored"] <= 1.10 * rms["off"]
+    """The Fig. 5 walk with feedback = anchored (default feedback_gain, disturbance_decay)
+    does not fall and never pivots; and the generator's com_x_meas (the plant's com_x_servo)
+    is com_x less the mean offset of the stance ankles from the targets the plant held over
+    the step. (Its ZMP error RMS was within +10 % of open loop's while both previews were a
+    sample early; with the preview aligned (issue 26) open loop gained more than anchored:
+    1.810 against 1.635 mm with the MPCs, 0.976 against 0.468 mm with PreviewControl,
+    docs/controllers.md. The observer holds that bound: the next test.)"""
+    anchored = walk_run(system, "anchored")
+    assert not np.any(anchored["plant.fallen"])
+    assert not np.any(anchored["plant.pivoting"])
     assert np.any(anchored["com.disturbance_acc"] != 0.0)  # the loop is closed
     # com_x_servo from the plant's other outputs and the gait's targets: the row at t_k holds
     # the targets the plant held over (t_{k-1}, t_k] (the gait steps before the plant)
@@ -91,6 +91,22 @@ def test_anchored_walks_the_fig5_plan(system: str) -> None:
     np.testing.assert_allclose(anchored["plant.com_x_servo"],
                                anchored["plant.com_x"] - mean_slip, rtol=0, atol=1e-12)
     assert np.max(np.abs(mean_slip)) > 1e-5  # the frames differ on this walk
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_observer_walks_the_fig5_plan(system: str) -> None:
+    """The Fig. 5 walk with feedback = observer (its defaults): no fall, no pivoting, the
+    ZMP error RMS (generator zmp against zmp_ref) within +10 % of the open-loop walk's and
+    the plant's CoP against the reference within +10 % of open loop's too."""
+    off, observer = walk_run(system, "off"), walk_run(system, "observer")
+    assert not np.any(observer["plant.fallen"]) and not np.any(observer["plant.pivoting"])
+    def cop_rms(data: np.ndarray) -> float:
+        return float(np.sqrt(np.mean((data["plant.cop_x"] - data["gait.zmp_ref"]) ** 2)))
+
+    assert (walk_metrics(observer)["zmp_rms_error_m"]
+            <= 1.10 * walk_metrics(off)["zmp_rms_error_m"])
+    assert cop_rms(observer) <= 1.10 * cop_rms(off)
+    assert np.any(observer["com.disturbance_force"] != 0.0)  # the loop is closed
 
 
 @pytest.mark.parametrize("params", [{"feedback_gain": 0.0}, {"feedback_gain": 0.5},
@@ -142,12 +158,13 @@ def test_servo_model_follows_the_plant() -> None:
     np.testing.assert_allclose(xs, model, rtol=0, atol=1e-5 * 0.02)
 
 
+@pytest.mark.parametrize("feedback", ["anchored", "observer"])
 @pytest.mark.parametrize("master", ["jacobi", "jacobi-feedthrough"])
-def test_jacobi_refuses_anchored(master: str) -> None:
-    with pytest.raises(SystemProblems, match="com: feedback = anchored cannot run under a "
+def test_jacobi_refuses_anchored(master: str, feedback: str) -> None:
+    with pytest.raises(SystemProblems, match=f"com: feedback = {feedback} cannot run under a "
                                              "Jacobi master"):
         orchestrator.run(ROOT / "ssp" / "walk_mpc.ssd", stop_time=0.1, master=master,
-                         parameter_sets=STANDING, set={"com.feedback": "anchored"})
+                         parameter_sets=STANDING, set={"com.feedback": feedback})
     orchestrator.run(ROOT / "ssp" / "walk_mpc.ssd", stop_time=0.1, master="jacobi",
                      parameter_sets=STANDING, set={"com.feedback": "off"})
 

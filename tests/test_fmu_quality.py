@@ -31,7 +31,7 @@ def test_fmpy_validate_finds_no_problem(name: str) -> None:
 
 
 UNITLESS = {"servo_damping", "feedback_gain", "disturbance_decay", "q_error", "r_input", "gain",
-            "rate_gain"}
+            "rate_gain", "observer_gain", "observer_position_gain"}
 
 
 @pytest.mark.parametrize("name", BLOCKS)

@@ -43,7 +43,7 @@ def test_system_files_validate_against_the_ssp_schema(ssd: Path) -> None:
 def test_controller_chain_is_read_and_checked() -> None:
     with load_system(CONTROLLERS) as system:
         assert list(system.components) == ["gait", "com", "am", "push"]
-        assert len(system.connections) == 103
+        assert len(system.connections) == 104  # 100 previews, plan_time, 3 to am
         assert any("com_x_meas" in w for w in system.warnings)  # undriven inputs are listed
 
 
@@ -126,12 +126,16 @@ def test_feedthrough_chain_adds_no_delay_under_gauss_seidel(tmp_path: Path) -> N
     assert np.array_equal(jac.data["am3.com_x_cmd"][3:], jac.data["com.com_x"][:-3])
 
 
-def test_gauss_seidel_and_jacobi_differ_by_one_step(tmp_path: Path) -> None:
+def test_gauss_seidel_and_jacobi_give_the_generator_the_same_preview(tmp_path: Path) -> None:
+    """gait -> com: under Gauss-Seidel the MPC sees the planner's outputs one step earlier
+    than under Jacobi, and shifts them back by the sample their preview_time says they lead
+    (docs/controllers.md#preview-timing): its command is the same under both masters (to
+    round-off: the planner evaluates the same instants as different sums)."""
     gs = orchestrator.run(CONTROLLERS, stop_time=4.0)
     jac = orchestrator.run(CONTROLLERS, stop_time=4.0, master="jacobi")
-    # gait -> com: under Jacobi the MPC sees the planner's outputs one step later
-    assert np.array_equal(jac.data["com.com_x"][1:], gs.data["com.com_x"][:-1])
-    assert not np.array_equal(jac.data["com.com_x"], gs.data["com.com_x"])
+    np.testing.assert_allclose(jac.data["com.com_x"], gs.data["com.com_x"], rtol=0, atol=1e-12)
+    assert np.ptp(gs.data["com.com_x"]) > 0.1
+    # a source with no inputs is the same under both
     # a source with no inputs is the same under both
     assert np.array_equal(jac.data["gait.zmp_ref"], gs.data["gait.zmp_ref"])
 
@@ -169,17 +173,18 @@ def test_replace_swaps_a_block_and_checks_its_ports(tmp_path: Path) -> None:
 
 def test_results_are_kept_up_to_a_failure(tmp_path: Path) -> None:
     """Footholds of 1e308 m: once the second step (t = 1.5 s) enters the MPC's 1 s preview,
-    at t = 0.52 s, its CoM overflows and its doStep fails. The run stops there, with the
+    at t = 0.53 s (0.52 s while the preview was a sample early), its CoM overflows and its
+    doStep fails. The run stops there, with the
     results so far in the CSV and the reason, naming component, variable and time, kept."""
     out = tmp_path / "r.csv"
     result = orchestrator.run(CONTROLLERS, stop_time=5.0, output=out,
                               set={"gait.step_length": "1e308"})
     assert not result.completed and not result.ok and result.outcome is Outcome.FAILED
-    assert result.stop_reason.startswith("component com: fmi2DoStep returned error at t = 0.52")
+    assert result.stop_reason.startswith("component com: fmi2DoStep returned error at t = 0.53")
     assert "variable com_x" in result.stop_reason
     on_disk = read_csv(str(out))
-    assert on_disk["time"][-1] == pytest.approx(0.52)
-    assert len(on_disk) == len(result.data) == 53
+    assert on_disk["time"][-1] == pytest.approx(0.53)
+    assert len(on_disk) == len(result.data) == 54
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["stop_reason"] == result.stop_reason and meta["completed"] is False
 
@@ -280,7 +285,8 @@ def test_diagram_draws_every_block_and_port(tmp_path: Path) -> None:
     texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
     for label in ("gait", "com", "am", "push", "zmp_preview[1..100]", "com_x_cmd"):
         assert label in texts
-    assert len(list(root.iter("{http://www.w3.org/2000/svg}polyline"))) == 4
+    # the wires: the previews' bundle, plan_time -> preview_time, com_x, com_vx, com_ax -> am
+    assert len(list(root.iter("{http://www.w3.org/2000/svg}polyline"))) == 5
 
 
 @pytest.mark.parametrize("ssd", sorted((ROOT / "ssp").glob("*.ssd")), ids=lambda p: p.name)

@@ -47,4 +47,5 @@ def test_diagram_routes_the_feedback_wires_below(tmp_path: object) -> None:
     assert cli(["diagram", str(WALK), "-o", str(svg)]) == 0
     lines = list(etree.parse(str(svg)).getroot().iter("{http://www.w3.org/2000/svg}polyline"))
     feedback = [p for p in lines if p.get("stroke") == "#b03030"]
-    assert len(feedback) == 6  # theta, theta_rate, com_x, com_vx, com_ax, pivoting from the plant
+    # theta, theta_rate, com_x, com_vx, com_ax, pivoting, cop_x from the plant
+    assert len(feedback) == 7

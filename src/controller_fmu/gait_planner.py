@@ -143,6 +143,7 @@ class GaitPlanner:
         now = self.at(t)
         ahead = self.at(t + np.arange(1, horizon + 1) * self.sample_time)
         out: dict[str, np.ndarray | float] = {k: v[()] for k, v in now.items()}
+        out["plan_time"] = float(t)
         out["zmp_preview"] = ahead["zmp_ref"]
         out["support_min_preview"] = ahead["support_min_x"]
         out["support_max_preview"] = ahead["support_max_x"]

@@ -13,6 +13,11 @@ feedback (see docs/controllers.md):
   as a constant acceleration, Z = Px·s + Pu·U + ½(jT)²·d; the command is anchored on that
   state s, (s_x, s_ẋ, a_c + u·T/2). While `pivoting` the model state is used instead and
   d = 0. Wire com_x_meas from the plant's com_x_servo (the CoM in the frame of com_x_cmd).
+- observer: a Luenberger observer of x, ẋ and a ZMP offset d from the measured CoM and CoP
+  (zmp_meas, the plant's cop_x; CoMGenerator.observe), d propagated through the prediction
+  as a constant ZMP offset, Z = Px·s + Pu·U + d (offset-free); the command anchored on the
+  estimate as with anchored; d held while pivoting.
+The previews are aligned with the prediction rows by preview_time (CoMGenerator.aligned).
 """
 
 from dataclasses import dataclass
@@ -59,9 +64,14 @@ class Mpc(CoMGenerator):
     jerk_weight : float
         R/Q, the weight of the squared jerk against the squared ZMP error (s⁶).
     feedback : str or int
-        What the measured CoM state does: "off", "replace", "anchored" (or 0, 1, 2).
+        What the measured CoM state does: "off", "replace", "anchored", "observer" (or
+        0, 1, 2, 3).
     feedback_gain : float
         Anchored: the gain L in [0, 1] pulling the model's x, ẋ toward the measured ones.
+    observer_gain, observer_position_gain : float
+        Observer: the gains l_d of the ZMP offset and L_x of x, ẋ, each in (0, 2).
+    mass : float
+        Observer: the mass (kg) the model's CoM carries, for disturbance_force.
     servo_freq : float
         Natural frequency of the servo model of the loop analysis (Hz).
     servo_damping : float
@@ -101,6 +111,8 @@ class Mpc(CoMGenerator):
             raise ValueError("jerk_weight must be >= 0")
         self.mode = feedback_mode(self.feedback)
         check_feedback_gain(self.feedback_gain)
+        if self.mode == Feedback.OBSERVER:
+            self.check_observer()
         self.servo = Servo(self.servo_freq, self.servo_damping, self.servo_substeps)
         self.model = CartTable(self.com_height, self.gravity, self.sample_time)
         Px, Pu = self.model.prediction_matrices(self.horizon)
@@ -109,7 +121,11 @@ class Mpc(CoMGenerator):
         self.gain_ref = np.linalg.solve(H, Pu.T)[0]
         self.gain_state = self.gain_ref @ Px
         j = np.arange(1, self.horizon + 1)
-        self.disturbance_profile = 0.5 * (j * self.sample_time) ** 2  # ZMP shift per unit d
+        # ZMP shift per unit d: anchored a constant acceleration, ½(jT)²; observer a constant
+        # ZMP offset d·z_c/g
+        self.disturbance_profile = (np.full(self.horizon, self.com_height / self.gravity)
+                                    if self.mode == Feedback.OBSERVER
+                                    else 0.5 * (j * self.sample_time) ** 2)
         self.gain_disturbance = float(self.gain_ref @ self.disturbance_profile)
         self.state = np.asarray(self.state, dtype=float).copy()
         self.command = self.state.copy()
@@ -128,7 +144,8 @@ class Mpc(CoMGenerator):
         """Map one step of the linearised loop with the servo model, reference at zero.
 
         z = plant (x, v, a_meas), then off: model (x, v, a); anchored: (a_c, com_ax cmd,
-        model x, model v).
+        model x, model v); observer: (a_c, disturbance_acc, model x, model v), the measured
+        CoP modelled as x − (z_c/g)·a_meas.
         """
         A, B, T = self.model.A, self.model.B[:, 0], self.sample_time
         if self.mode == Feedback.OFF:
@@ -138,6 +155,15 @@ class Mpc(CoMGenerator):
         if self.mode == Feedback.REPLACE:
             s = z[:3]
             return self.servo.step(z, A @ s + B * self.jerk(s, np.zeros(self.horizon)), T)
+        if self.mode == Feedback.OBSERVER:
+            h = self.com_height / self.gravity
+            d = z[4] + self.observer_gain * ((z[0] - h * z[2]) - (z[5] - h * z[3] + h * z[4])) / h
+            L = self.observer_position_gain
+            s = np.array([(1.0 - L) * z[5] + L * z[0], (1.0 - L) * z[6] + L * z[1], z[3]])
+            u = self.jerk(s, np.zeros(self.horizon), d)
+            cmd = np.array([s[0], s[1], z[3] + u * T / 2])
+            m = A @ s + B * u
+            return np.concatenate([self.servo.step(z, cmd, T), [m[2], d], m[:2]])
         s = self.anchored_state(z[:2], z[5:7], z[3])
         u = self.jerk(s, np.zeros(self.horizon), z[2] - z[4])
         cmd = np.array([s[0], s[1], z[3] + u * T / 2])
@@ -147,7 +173,7 @@ class Mpc(CoMGenerator):
     @property
     def loop_size(self) -> int:
         """Dimension of the loop state of loop_step."""
-        return (6, 3, 7)[self.mode]
+        return (6, 3, 7, 7)[self.mode]
 
     @cached_property
     def spectral_radius(self) -> float:
@@ -163,8 +189,14 @@ class Mpc(CoMGenerator):
         return float(self.gain_ref @ zmp_preview[: self.horizon] - self.gain_state @ x
                      - self.gain_disturbance * disturbance)
 
-    def feedback_state(self, measured: np.ndarray | None, pivoting: bool) -> np.ndarray:
-        """Return the state this step starts from, per feedback mode; set disturbance_acc."""
+    def feedback_state(self, measured: np.ndarray | None, pivoting: bool,
+                       zmp_meas: float = 0.0) -> np.ndarray:
+        """Return the state this step starts from, per feedback mode; set disturbance_acc.
+
+        zmp_meas: the measured CoP (m), for the observer.
+        """
+        if self.mode == Feedback.OBSERVER:
+            return self.observe(measured, zmp_meas, self.state, pivoting)
         self.disturbance_acc = 0.0
         if self.mode == Feedback.OFF:
             return self.state
@@ -192,12 +224,12 @@ class Mpc(CoMGenerator):
     def advance(self, state: np.ndarray, jerk: float) -> None:
         """Apply jerk (m/s³) from state: the model state and the command after the step."""
         self.com_jerk = jerk
-        if self.mode == Feedback.ANCHORED:
+        if self.mode in (Feedback.ANCHORED, Feedback.OBSERVER):
             self.command = np.array([state[0], state[1],
                                      state[2] + jerk * self.sample_time / 2])
             self.command_acc = float(self.command[2])
         self.state = self.model.step(state, jerk)
-        if self.mode != Feedback.ANCHORED:
+        if self.mode not in (Feedback.ANCHORED, Feedback.OBSERVER):
             self.command = self.state.copy()
 
     def measured(self) -> np.ndarray:
@@ -208,8 +240,10 @@ class Mpc(CoMGenerator):
     def do_step(self, h: float) -> None:
         """Advance one sample h = sample_time (s) with the inputs set."""
         check_step(h, self.sample_time)
-        state = self.feedback_state(self.measured(), self.inputs["pivoting"])
-        self.advance(state, self.jerk(state, self.inputs["zmp_preview"], self.disturbance_acc))
+        zmp_preview = self.aligned("zmp_preview", self.preview_lag())
+        state = self.feedback_state(self.measured(), self.inputs["pivoting"],
+                                    self.inputs["zmp_meas"])
+        self.advance(state, self.jerk(state, zmp_preview, self.disturbance_acc))
         self.time += h
 
     def outputs(self) -> dict[str, float]:
@@ -221,4 +255,10 @@ class Mpc(CoMGenerator):
         out = self.model.outputs(self.command, self.com_jerk)
         out["zmp"] = self.model.zmp(self.state)
         return out | {"disturbance_acc": self.disturbance_acc,
+                      "disturbance_force": self.disturbance_force,
                       "loop_stable": self.spectral_radius < 1.0}
+
+    @property
+    def disturbance_force(self) -> float:
+        """The estimated force at the CoM (N), mass·disturbance_acc (observer; else 0)."""
+        return self.mass * self.disturbance_acc if self.mode == Feedback.OBSERVER else 0.0

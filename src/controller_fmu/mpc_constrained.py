@@ -138,10 +138,13 @@ class MpcConstrained(Mpc):
     def do_step(self, h: float) -> None:
         """Advance one sample h = sample_time (s) with the inputs set."""
         check_step(h, self.sample_time)
-        state = self.feedback_state(self.measured(), self.inputs["pivoting"])
-        zmp_preview = self.inputs["zmp_preview"]
-        qp = self.qp(state, zmp_preview, self.inputs["support_min_preview"],
-                     self.inputs["support_max_preview"], self.disturbance_acc)
+        lag = self.preview_lag()
+        zmp_preview, support_min, support_max = (
+            self.aligned(name, lag)
+            for name in ("zmp_preview", "support_min_preview", "support_max_preview"))
+        state = self.feedback_state(self.measured(), self.inputs["pivoting"],
+                                    self.inputs["zmp_meas"])
+        qp = self.qp(state, zmp_preview, support_min, support_max, self.disturbance_acc)
         u, self.qp_status, self.active_constraints = self.solve(qp)
         self.advance(state, float(u[0]) if u is not None
                      else self.jerk(state, zmp_preview, self.disturbance_acc))

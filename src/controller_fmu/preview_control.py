@@ -130,6 +130,8 @@ class PreviewControl(CoMGenerator):
             raise ValueError("q_error and r_input must be > 0")
         self.mode = feedback_mode(self.feedback)
         check_feedback_gain(self.feedback_gain)
+        if self.mode == Feedback.OBSERVER:
+            self.check_observer()
         if not 0.0 <= self.disturbance_decay <= 1.0:
             raise ValueError(f"disturbance_decay must be in [0, 1], got "
                              f"{self.disturbance_decay!r}")
@@ -149,8 +151,9 @@ class PreviewControl(CoMGenerator):
         """Map one step of the linearised loop with the servo model, reference at zero.
 
         z = plant (x, v, a_meas), then off: model (x, v, a), the error sum; replace: the
-        error sum; anchored: (a_c, com_ax cmd, the error sum, model x, model v). The measured
-        ZMP of replace is modelled as x − h·a_meas.
+        error sum; anchored: (a_c, com_ax cmd, the error sum, model x, model v); observer:
+        (a_c, disturbance_acc, the error sum, model x, model v). The measured ZMP (CoP) of
+        replace and observer is modelled as x − h·a_meas.
         """
         A, B, T, h = self.model.A, self.model.B[:, 0], self.sample_time, self.model.C[0, 2]
         zero = np.zeros(self.horizon)
@@ -168,6 +171,17 @@ class PreviewControl(CoMGenerator):
         E = z[5]
         L = self.feedback_gain
         s = np.array([(1.0 - L) * z[6] + L * z[0], (1.0 - L) * z[7] + L * z[1], z[3]])
+        if self.mode == Feedback.OBSERVER:
+            L = self.observer_position_gain
+            s = np.array([(1.0 - L) * z[6] + L * z[0], (1.0 - L) * z[7] + L * z[1], z[3]])
+            zc = -h  # z_c/g
+            d = z[4] + self.observer_gain * ((z[0] - zc * z[2]) - (z[6] - zc * z[3]
+                                                                   + zc * z[4])) / zc
+            E += self.model.zmp(s) + zc * d
+            u = self._jerk(E, s, zero, 0.0)
+            cmd = np.array([s[0], s[1], z[3] + u * T / 2])
+            m = A @ s + B * u
+            return np.concatenate([self.servo.step(z, cmd, T), [m[2], d, E], m[:2]])
         E += self.model.zmp(s)
         u = self._jerk(E, s, zero, z[2] - z[4])
         cmd = np.array([s[0], s[1], z[3] + u * T / 2])
@@ -177,7 +191,7 @@ class PreviewControl(CoMGenerator):
     @property
     def loop_size(self) -> int:
         """Dimension of the loop state of loop_step."""
-        return (7, 4, 8)[self.mode]
+        return (7, 4, 8, 8)[self.mode]
 
     @property
     def nominal_spectral_radius(self) -> float:
@@ -196,12 +210,24 @@ class PreviewControl(CoMGenerator):
         check_step(h, self.sample_time)
         i = self.inputs
         measured = np.array([i["com_x_meas"], i["com_vx_meas"], i["com_ax_meas"]])
-        zmp_ref = i["zmp_ref"]
-        self.disturbance_acc = 0.0
-        if self.mode == Feedback.REPLACE:
+        lag = self.preview_lag()
+        preview = self.aligned("zmp_preview", lag)[: self.horizon]
+        # the reference now, ref(t): zmp_ref, or (lag 1) the last step's zmp_ref
+        zmp_ref = self.last_first.get("zmp_ref", i["zmp_ref"]) if lag else i["zmp_ref"]
+        self.last_first["zmp_ref"] = i["zmp_ref"]
+        anchored = self.mode in (Feedback.ANCHORED, Feedback.OBSERVER)
+        if self.mode == Feedback.OBSERVER:
+            # the ZMP offset d·z_c/g enters the error, so the integral action makes the
+            # model ZMP plus the offset track the reference; no preview term
+            state = self.observe(measured, i["zmp_meas"], self.state, i["pivoting"])
+            error = (self.model.zmp(state) + self.com_height / self.gravity
+                     * self.disturbance_acc - zmp_ref)
+        elif self.mode == Feedback.REPLACE:
+            self.disturbance_acc = 0.0
             state = measured
             error = i["zmp_meas"] - zmp_ref
         else:
+            self.disturbance_acc = 0.0
             state = self.state
             if self.mode == Feedback.ANCHORED and not i["pivoting"]:
                 self.disturbance_acc = float(measured[2] - self.command_acc)
@@ -211,14 +237,15 @@ class PreviewControl(CoMGenerator):
                                   self.state[2]])
             error = self.model.zmp(state) - zmp_ref
         self.error_sum += error
-        preview = i["zmp_preview"][: self.horizon]
-        self.com_jerk = self._jerk(self.error_sum, state, preview, self.disturbance_acc)
-        if self.mode == Feedback.ANCHORED:
+        self.com_jerk = self._jerk(self.error_sum, state, preview,
+                                   0.0 if self.mode == Feedback.OBSERVER
+                                   else self.disturbance_acc)
+        if anchored:
             self.command = np.array([state[0], state[1],
                                      state[2] + self.com_jerk * self.sample_time / 2])
             self.command_acc = float(self.command[2])
         self.state = self.model.step(state, self.com_jerk)
-        if self.mode != Feedback.ANCHORED:
+        if not anchored:
             self.command = self.state.copy()
         self.time += h
 
@@ -230,5 +257,6 @@ class PreviewControl(CoMGenerator):
         """
         out = self.model.outputs(self.command, self.com_jerk)
         out["zmp"] = self.model.zmp(self.state)
+        force = self.mass * self.disturbance_acc if self.mode == Feedback.OBSERVER else 0.0
         return out | {"error_sum": self.error_sum, "disturbance_acc": self.disturbance_acc,
-                      "loop_stable": self.spectral_radius < 1.0}
+                      "disturbance_force": force, "loop_stable": self.spectral_radius < 1.0}

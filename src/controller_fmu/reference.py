@@ -131,6 +131,9 @@ class CoMGenerator(Reference):
     horizon: int = SHARED_STARTS["horizon"]
     feedback: str | int = "off"
     feedback_gain: float = SHARED_STARTS["feedback_gain"]
+    observer_gain: float = SHARED_STARTS["observer_gain"]
+    observer_position_gain: float = SHARED_STARTS["observer_position_gain"]
+    mass: float = SHARED_STARTS["mass"]
     servo_freq: float = SHARED_STARTS["servo_freq"]
     servo_damping: float = SHARED_STARTS["servo_damping"]
     servo_substeps: int = SHARED_STARTS["servo_substeps"]
@@ -139,3 +142,86 @@ class CoMGenerator(Reference):
     com_jerk: float = 0.0
     disturbance_acc: float = 0.0
     command_acc: float = 0.0  # com_ax commanded over the last step (m/s²), anchored
+    # sample 1 of each preview at the last step, by input name (the preview timing)
+    last_first: dict[str, float] = field(default_factory=dict)
+
+    def observer_matrix(self) -> np.ndarray:
+        """Return the observer's error map e_{k+1} = (I − K·H)·F·e_k (feedback observer).
+
+        e = the errors of (x, ẋ, ZMP offset); F propagates them over a step (the model's
+        acceleration is known), H measures x, ẋ and the CoP x − (z_c/g)·ẍ + d, and
+        K = diag(L_x, L_x, observer_gain), L_x = observer_position_gain. Its eigenvalues
+        are 1 − L_x (twice) and 1 − observer_gain.
+        """
+        T, L = self.sample_time, self.observer_position_gain
+        F = np.array([[1.0, T, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+        H = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]])
+        K = np.diag([L, L, self.observer_gain])
+        return (np.eye(3) - K @ H) @ F
+
+    def check_observer(self) -> None:
+        """Refuse observer gains that make the observer itself unstable (feedback observer).
+
+        Raises
+        ------
+        ValueError
+            An eigenvalue of observer_matrix on or outside the unit circle: the message
+            names observer_gain or observer_position_gain.
+        """
+        if not self.mass > 0:
+            raise ValueError(f"mass must be > 0, got {self.mass!r}")
+        # observer_matrix is block triangular: its eigenvalues are 1 − L (twice), 1 − l_d
+        for name in ("observer_gain", "observer_position_gain"):
+            if not abs(1.0 - getattr(self, name)) < 1.0:
+                raise ValueError(f"{name}: the observer is unstable (A - LC has the "
+                                 f"eigenvalue 1 - {name} = {1.0 - getattr(self, name)!r}, "
+                                 "modulus >= 1)")
+
+    def observe(self, measured: np.ndarray, zmp_meas: float, model: np.ndarray,
+                pivoting: bool) -> np.ndarray:
+        """Return the observer's estimate of the state this step starts from.
+
+        From the model's predicted state (x, ẋ, ẍ) and the measured CoM (x, ẋ, m, m/s) and
+        CoP (m): the ZMP offset d (kept as disturbance_acc = d·g/z_c, m/s²) moves by
+        observer_gain times the CoP innovation, x and ẋ by observer_position_gain toward
+        the measured ones; the acceleration stays the model's. While pivoting the CoP sits on
+        the sole's edge: nothing is corrected, d is held.
+        """
+        if pivoting:
+            return np.asarray(model, dtype=float).copy()
+        h = self.com_height / self.gravity
+        predicted_cop = model[0] - h * model[2] + h * self.disturbance_acc
+        self.disturbance_acc += self.observer_gain * (zmp_meas - predicted_cop) / h
+        L = self.observer_position_gain
+        return np.array([(1.0 - L) * model[0] + L * measured[0],
+                         (1.0 - L) * model[1] + L * measured[1], model[2]])
+
+    def preview_lag(self) -> int:
+        """Return the lag (0 or 1 sample) of the previews against the step from self.time.
+
+        1 when preview_time (s) leads the step by more than half a sample (a Gauss-Seidel
+        master stepped the planner first), else 0 (unwired: 0 s).
+
+        Raises
+        ------
+        ValueError
+            preview_time more than one sample (1.5·T) ahead of the step.
+        """
+        lead = self.inputs["preview_time"] - self.time
+        if lead > 1.5 * self.sample_time:
+            raise ValueError(f"preview_time {self.inputs['preview_time']} s is {lead} s ahead "
+                             f"of the step from t = {self.time} s")
+        return int(lead > 0.5 * self.sample_time)
+
+    def aligned(self, name: str, lag: int) -> np.ndarray:
+        """Return the preview input `name` aligned with the prediction rows, t + j·T.
+
+        With lag 1 it is shifted back by one sample, its first sample the last step's first
+        (this step's on the first step); the present first sample is kept for the next step.
+        """
+        preview = self.inputs[name]
+        first = self.last_first.get(name, float(preview[0]))
+        self.last_first[name] = float(preview[0])
+        if not lag:
+            return preview
+        return np.concatenate([[first], preview[:-1]])

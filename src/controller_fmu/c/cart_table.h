@@ -44,6 +44,9 @@ static inline double cart_table_zmp(const double x[3], double h) { return x[0] -
         (m)->r[R_com_jerk] = (jerk);                      \
         (m)->r[R_zmp] = cart_table_zmp((x), (h));         \
         (m)->r[R_disturbance_acc] = (fb)->dist;           \
+        (m)->r[R_disturbance_force] =                     \
+            (m)->i[I_feedback] == FEEDBACK_OBSERVER       \
+                ? (m)->r[R_mass] * (fb)->dist : 0.0;      \
     } while (0)
 
 /* A CoM generator steps exactly one sample: refuse any other communication step. */
@@ -69,17 +72,51 @@ static inline void cart_table_anchor(double x_meas, double v_meas, double L, dou
     s[1] = (1.0 - L) * s[1] + L * v_meas;
 }
 
+/* feedback observer: refuse gains that make the observer itself unstable. Its error map
+ * (I − K·H)·F on the errors of (x, ẋ, ZMP offset) (F propagates them over a step, H measures
+ * x, ẋ and the CoP, K = diag(L, L, l_d); controller_fmu/reference.py,
+ * CoMGenerator.observer_matrix) is block triangular with the eigenvalues 1 − L (twice) and
+ * 1 − l_d; each must lie inside the unit circle. The error names observer_gain (l_d) or
+ * observer_position_gain (L). */
+static inline fmi2Status cart_table_check_observer(ModelInstance *m) {
+    const double L = m->r[R_observer_position_gain], ld = m->r[R_observer_gain];
+    if (m->i[I_feedback] != FEEDBACK_OBSERVER) return fmi2OK;
+    if (!(fabs(1.0 - ld) < 1.0))
+        return block_error(m, "observer_gain",
+                           "the observer is unstable (A - LC has the eigenvalue 1 - "
+                           "observer_gain = %g, modulus >= 1; observer_gain must be in (0, 2))",
+                           1.0 - ld);
+    if (!(fabs(1.0 - L) < 1.0))
+        return block_error(m, "observer_position_gain",
+                           "the observer is unstable (A - LC has the eigenvalue 1 - "
+                           "observer_position_gain = %g, modulus >= 1; observer_position_gain "
+                           "must be in (0, 2))",
+                           1.0 - L);
+    return fmi2OK;
+}
+
 /* The state s this step starts from, given the model state x, per feedback mode: off the
  * model's; replace the measured (x, ẋ, ẍ); anchored the model's x, ẋ moved toward the
  * measured ones by feedback_gain (cart_table_anchor) with the model's acceleration, or the
  * model's while pivoting. Sets fb->dist (anchored, not pivoting:
- * com_ax_meas minus the com_ax commanded over the last step; else 0). */
+ * com_ax_meas minus the com_ax commanded over the last step; else 0).
+ * observer: fb->dist is the observer's ZMP offset d as an acceleration d·g/z_c, kept between
+ * steps: it moves by observer_gain times the CoP innovation, zmp_meas − (the model's CoP +
+ * d), then x, ẋ are anchored as above with observer_position_gain; while pivoting nothing is corrected and d is held
+ * (controller_fmu/reference.py, CoMGenerator.observe). */
 static inline void cart_table_feedback_state(const ModelInstance *m, Feedback *fb,
                                              const double x[3], double s[3]) {
     const int mode = m->i[I_feedback];
     s[0] = x[0];
     s[1] = x[1];
     s[2] = x[2];
+    if (mode == FEEDBACK_OBSERVER) {
+        const double h = m->r[R_com_height] / m->r[R_gravity];
+        if (m->b[B_pivoting]) return;
+        fb->dist += m->r[R_observer_gain] * (m->r[R_zmp_meas] - (x[0] - h * x[2] + h * fb->dist)) / h;
+        cart_table_anchor(m->r[R_com_x_meas], m->r[R_com_vx_meas], m->r[R_observer_position_gain], s);
+        return;
+    }
     fb->dist = 0.0;
     if (mode == FEEDBACK_REPLACE) {
         s[0] = m->r[R_com_x_meas];
@@ -92,10 +129,10 @@ static inline void cart_table_feedback_state(const ModelInstance *m, Feedback *f
 }
 
 /* Apply jerk u from state s: x becomes the model state after the step and fb->cmd the
- * command (anchored: (s₀, s₁, s₂ + u·T/2), anchored on s; else the model state). */
+ * command (anchored, observer: (s₀, s₁, s₂ + u·T/2), anchored on s; else the model state). */
 static inline void cart_table_advance(const ModelInstance *m, Feedback *fb, double x[3],
                                       const double s[3], double T, double u) {
-    const int anchored = m->i[I_feedback] == FEEDBACK_ANCHORED;
+    const int anchored = m->i[I_feedback] == FEEDBACK_ANCHORED || m->i[I_feedback] == FEEDBACK_OBSERVER;
     x[0] = s[0];
     x[1] = s[1];
     x[2] = s[2];
@@ -124,6 +161,45 @@ static inline fmi2Status cart_table_report_loop(ModelInstance *m, double rho, do
               "(nominal closed loop %.6f)",
               MODEL_NAME, mode, rho, nominal);
     return fmi2OK;
+}
+
+/* Preview timing: prediction row j is the instant t + j·T of the step from t. A preview that
+ * starts one sample ahead of the step (preview_time = t + T: a Gauss-Seidel master stepped
+ * the planner first) is shifted back by one sample; its row 1, the reference at t + T, is
+ * the first sample of the last step's preview (on the first step, the first sample of this
+ * one). What the shift keeps between steps: */
+typedef struct {
+    double first[3]; /* sample 1 of the last step's zmp, support_min, support_max previews */
+    double ref;      /* the last step's zmp_ref input (PreviewControl) */
+    int have;        /* a step has been taken */
+} PreviewLag;
+
+/* The lag (0 or 1 sample) of the previews against the step from t, or −1 (logged) when
+ * preview_time is more than one sample ahead. */
+static inline int cart_table_preview_lag(ModelInstance *m, double t, double T) {
+    const double lead = m->r[R_preview_time] - t;
+    if (lead > 1.5 * T) {
+        block_error(m, "preview_time",
+                    "%g s is %g s ahead of the step from t = %g s; a preview may lead the "
+                    "step by one sample (%g s) at most",
+                    m->r[R_preview_time], lead, t, T);
+        return -1;
+    }
+    return lead > 0.5 * T;
+}
+
+/* out[0..n) = the preview aligned with the prediction rows: preview itself (lag 0) or
+ * (first, preview[0..n−1)) (lag 1), first the last step's sample 1 (this one's on the first
+ * step). */
+static inline void cart_table_align(const double *preview, int n, int lag, double first,
+                                    int have, double *out) {
+    int j;
+    if (!lag) {
+        for (j = 0; j < n; j++) out[j] = preview[j];
+        return;
+    }
+    out[0] = have ? first : preview[0];
+    for (j = 1; j < n; j++) out[j] = preview[j - 1];
 }
 
 #endif

@@ -75,6 +75,7 @@ void model_outputs(ModelInstance *m) {
     const double t = m->time, T = m->r[R_sample_time];
     Plan p = plan_at(m, t);
     int j;
+    m->r[R_plan_time] = t;
     m->r[R_zmp_ref] = p.zmp;
     m->r[R_support_min_x] = p.lo;
     m->r[R_support_max_x] = p.hi;

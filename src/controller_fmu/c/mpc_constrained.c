@@ -47,6 +47,7 @@ typedef struct {
     double s[3];                    /* the state this step starts from (feedback) */
     double jerk;                    /* jerk applied over the last step */
     Feedback fb;
+    PreviewLag lag;                 /* the previews' timing (cart_table_preview_lag) */
     int sense[M_MAX];               /* the last optimal working set (DAQP sense bits) */
     int status, active, iterations;
     int failing;                    /* the last step fell back */
@@ -62,6 +63,7 @@ typedef struct {
     double H[N_MAX * N_MAX];
     double A[2 * N_MAX * N_MAX];    /* ZMP rows Pu, then acceleration rows T·(lower ones) */
     double f[N_MAX], bl[M_MAX], bu[M_MAX], u[N_MAX], lam[M_MAX];
+    double zref[N_MAX], lo[N_MAX], hi[N_MAX]; /* the previews aligned with the rows */
     int qp_sense[M_MAX];
     double scratch[MPC_GAINS_SCRATCH];
 } McWork;
@@ -147,6 +149,7 @@ fmi2Status model_init(ModelInstance *m) {
     memset(d->x, 0, sizeof d->x);
     memset(d->s, 0, sizeof d->s);
     memset(&d->fb, 0, sizeof d->fb);
+    memset(&d->lag, 0, sizeof d->lag);
     memset(d->sense, 0, sizeof d->sense);
     d->jerk = 0.0;
     d->status = QP_STATUS_SOLVED;
@@ -177,16 +180,15 @@ static void warm_start(const ModelInstance *m, const McData *d, McWork *w) {
 
 /* Bounds and linear term of this step's QP from state x, the disturbance dist (m/s²) and the
  * previews; returns the first sample (1-based) whose support bounds leave no room once the
- * margin is taken, or 0. */
+ * margin is taken, or 0. The previews are w->zref, w->lo, w->hi (align_previews). */
 static int fill_qp(const ModelInstance *m, McWork *w, const double x[3], double dist) {
     const int n = w->key.n, ms = w->qp.ms;
     const double T = w->key.T, h = w->key.h, margin = m->r[R_zmp_margin];
-    const double *zref = &m->r[R_zmp_preview], *lo = &m->r[R_support_min_preview],
-                 *hi = &m->r[R_support_max_preview];
+    const double *zref = w->zref, *lo = w->lo, *hi = w->hi;
     double e[N_MAX];
     int i, j, empty = 0;
     for (j = 0; j < n; j++) {
-        const double free_zmp = mpc_px_dot(j + 1, T, h, x) + mpc_dist_profile(j + 1, T) * dist;
+        const double free_zmp = mpc_px_dot(j + 1, T, h, x) + mpc_dist_profile(j + 1, T, h, m->i[I_feedback]) * dist;
         e[j] = free_zmp - zref[j];
         w->bl[ms + j] = lo[j] + margin - free_zmp;
         w->bu[ms + j] = hi[j] - margin - free_zmp;
@@ -208,6 +210,22 @@ static int fill_qp(const ModelInstance *m, McWork *w, const double x[3], double 
             w->bu[ms + n + j] = m->r[R_acc_max] - x[2];
         }
     return empty;
+}
+
+/* Align the three previews with the prediction rows (cart_table_align) into w; −1 on a bad
+ * preview_time. */
+static int align_previews(ModelInstance *m, McData *d, McWork *w, double t, double T) {
+    const double *in[3] = {&m->r[R_zmp_preview], &m->r[R_support_min_preview],
+                           &m->r[R_support_max_preview]};
+    double *out[3] = {w->zref, w->lo, w->hi};
+    int k, lag = cart_table_preview_lag(m, t, T);
+    if (lag < 0) return -1;
+    for (k = 0; k < 3; k++) {
+        cart_table_align(in[k], d->g.horizon, lag, d->lag.first[k], d->lag.have, out[k]);
+        d->lag.first[k] = in[k][0];
+    }
+    d->lag.have = 1;
+    return 0;
 }
 
 /* Solve this step's QP; on success the first jerk is in w->u[0]. */
@@ -257,6 +275,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     if (!w->ready || memcmp(&w->key, &d->key, sizeof d->key) != 0) {
         if (solver_setup(m, &d->key) != fmi2OK) return fmi2Error;
     }
+    if (align_previews(m, d, w, t, T) != 0) return fmi2Error;
     cart_table_feedback_state(m, &d->fb, d->x, d->s);
     d->status = solve_qp(m, d, w, t);
     if (d->status == QP_STATUS_SOLVED) {
@@ -271,7 +290,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
         d->fallbacks++;
         d->active = 0;
         memset(d->sense, 0, sizeof d->sense);
-        d->jerk = mpc_gains_jerk(&d->g, &m->r[R_zmp_preview], d->s, d->fb.dist);
+        d->jerk = mpc_gains_jerk(&d->g, w->zref, d->s, d->fb.dist);
     }
     cart_table_advance(m, &d->fb, d->x, d->s, T, d->jerk);
     return fmi2OK;

@@ -26,6 +26,20 @@ static void mpc_loop_step(const void *ctx, const double *z, double *next) {
     const MpcGains *g = (const MpcGains *)ctx;
     const double T = g->T;
     double s[3], u;
+    if (g->feedback == FEEDBACK_OBSERVER) { /* z[4]: the disturbance estimate */
+        const double h = g->h;
+        const double d = z[4] + g->observer_gain * ((z[0] - h * z[2]) - (z[5] - h * z[3] + h * z[4])) / h;
+        s[0] = z[5];
+        s[1] = z[6];
+        s[2] = z[3];
+        cart_table_anchor(z[0], z[1], g->observer_position_gain, s);
+        u = -(g->gain_state[0] * s[0] + g->gain_state[1] * s[1] + g->gain_state[2] * s[2]) - g->gain_disturbance * d;
+        servo_anchored_step(&g->servo, z, s, u, next);
+        next[4] = d;
+        next[5] = s[0];
+        next[6] = s[1];
+        return;
+    }
     if (g->feedback == FEEDBACK_ANCHORED) {
         s[0] = z[5];
         s[1] = z[6];
@@ -57,6 +71,9 @@ fmi2Status mpc_gains_init(ModelInstance *m, MpcGains *g, double *scratch) {
     g->T = T;
     g->feedback = m->i[I_feedback];
     g->feedback_gain = m->r[R_feedback_gain];
+    g->observer_gain = m->r[R_observer_gain];
+    g->observer_position_gain = m->r[R_observer_position_gain];
+    if (cart_table_check_observer(m) != fmi2OK) return fmi2Error;
     servo_init(m, &g->servo, T);
     mpc_prediction_pu(N, T, g->h, Pu);
     /* H = Puᵀ Pu + alpha I */
@@ -78,7 +95,7 @@ fmi2Status mpc_gains_init(ModelInstance *m, MpcGains *g, double *scratch) {
     g->gain_state[0] = g->gain_state[1] = g->gain_state[2] = g->gain_disturbance = 0.0;
     for (j = 0; j < N; j++) {
         const double jj = (double)(j + 1);
-        g->gain_disturbance += g->gain_ref[j] * mpc_dist_profile((int)j + 1, T);
+        g->gain_disturbance += g->gain_ref[j] * mpc_dist_profile((int)j + 1, T, g->h, g->feedback);
         g->gain_state[0] += g->gain_ref[j];
         g->gain_state[1] += g->gain_ref[j] * jj * T;
         g->gain_state[2] += g->gain_ref[j] * (jj * jj * T * T / 2 - g->h);
@@ -89,7 +106,7 @@ fmi2Status mpc_gains_init(ModelInstance *m, MpcGains *g, double *scratch) {
         for (k = 0; k < 3; k++) Acl[i * 3 + k] = A[i * 3 + k] - B[i] * g->gain_state[k];
     g->nominal_spectral_radius = spectral_radius3(Acl);
     g->spectral_radius = loop_spectral_radius(
-        g->feedback == FEEDBACK_OFF ? 6 : g->feedback == FEEDBACK_REPLACE ? 3 : 7, mpc_loop_step, g);
+        g->feedback == FEEDBACK_OFF ? 6 : g->feedback == FEEDBACK_REPLACE ? 3 : 7, mpc_loop_step, g); /* anchored, observer: 7 */
     for (j = 0; j < COUNT_gain_ref; j++) m->r[R_gain_ref + j] = g->gain_ref[j];
     for (k = 0; k < 3; k++) m->r[R_gain_state + k] = g->gain_state[k];
     m->r[R_gain_disturbance] = g->gain_disturbance;

@@ -22,7 +22,9 @@ typedef struct {
     double spectral_radius;         /* of the loop with the servo model */
     double T;                       /* sample_time */
     int feedback;
-    double feedback_gain;           /* L (anchored) */
+    double feedback_gain;           /* L (anchored, observer) */
+    double observer_gain;           /* l_d (observer) */
+    double observer_position_gain;  /* L_x (observer) */
     Servo servo;
 } MpcGains;
 
@@ -38,11 +40,11 @@ static inline double mpc_px_dot(int j, double T, double h, const double x[3]) {
     return x[0] + jt * x[1] + (jt * jt / 2 - h) * x[2];
 }
 
-/* Row j = 1..N of the disturbance profile: the ZMP shift at k + j from a unit constant
- * acceleration disturbance, ½(jT)². */
-static inline double mpc_dist_profile(int j, double T) {
+/* Row j = 1..N of the disturbance profile: the ZMP shift at k + j per unit disturbance_acc:
+ * anchored a constant acceleration, ½(jT)²; observer a constant ZMP offset, z_c/g. */
+static inline double mpc_dist_profile(int j, double T, double h, int feedback) {
     const double jt = (double)j * T;
-    return jt * jt / 2;
+    return feedback == FEEDBACK_OBSERVER ? h : jt * jt / 2;
 }
 
 /* Derive the closed-form gains from the block's parameters (com_height, gravity, horizon,

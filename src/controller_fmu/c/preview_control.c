@@ -25,9 +25,12 @@ typedef struct {
     double spectral_radius;         /* of the loop with the servo model */
     double nominal_spectral_radius; /* of Ãc */
     int feedback;
-    double feedback_gain;           /* L (anchored) */
+    double feedback_gain;           /* L (anchored, observer) */
+    double observer_gain;           /* l_d (observer) */
+    double observer_position_gain;  /* L_x (observer) */
     Servo servo;
     Feedback fb;
+    PreviewLag lag;                 /* the preview's timing (cart_table_preview_lag) */
     double P[16];                   /* Riccati solution of the augmented system */
     double x[3];                    /* model state (x, ẋ, ẍ) */
     double error_sum;
@@ -52,6 +55,22 @@ static void preview_loop_step(const void *ctx, const double *z, double *next) {
     const PreviewData *d = (const PreviewData *)ctx;
     const double T = d->T;
     double s[3], u, E;
+    if (d->feedback == FEEDBACK_OBSERVER) { /* z[4]: the disturbance estimate */
+        const double h = d->h;
+        const double dist = z[4] + d->observer_gain * ((z[0] - h * z[2]) - (z[6] - h * z[3] + h * z[4])) / h;
+        s[0] = z[6];
+        s[1] = z[7];
+        s[2] = z[3];
+        cart_table_anchor(z[0], z[1], d->observer_position_gain, s);
+        E = z[5] + cart_table_zmp(s, h) + h * dist;
+        u = preview_jerk(d, E, s, 0.0);
+        servo_anchored_step(&d->servo, z, s, u, next);
+        next[4] = dist;
+        next[5] = E;
+        next[6] = s[0];
+        next[7] = s[1];
+        return;
+    }
     if (d->feedback == FEEDBACK_ANCHORED) {
         s[0] = z[6];
         s[1] = z[7];
@@ -161,6 +180,9 @@ fmi2Status model_init(ModelInstance *m) {
     d->nominal_spectral_radius = spectral_radius_n(4, Ac); /* Ac is not needed after this */
     d->feedback = m->i[I_feedback];
     d->feedback_gain = m->r[R_feedback_gain];
+    d->observer_gain = m->r[R_observer_gain];
+    d->observer_position_gain = m->r[R_observer_position_gain];
+    if (cart_table_check_observer(m) != fmi2OK) return fmi2Error;
     servo_init(m, &d->servo, T);
     m->r[R_gain_integral] = d->gain_integral;
     for (j = 0; j < 3; j++) m->r[R_gain_state + j] = d->gain_state[j];
@@ -168,10 +190,11 @@ fmi2Status model_init(ModelInstance *m) {
     m->r[R_gain_disturbance] = d->gain_disturbance;
     memset(d->x, 0, sizeof d->x);
     memset(&d->fb, 0, sizeof d->fb);
+    memset(&d->lag, 0, sizeof d->lag);
     d->error_sum = 0.0;
     d->jerk = 0.0;
     d->spectral_radius = loop_spectral_radius(
-        d->feedback == FEEDBACK_OFF ? 7 : d->feedback == FEEDBACK_REPLACE ? 4 : 8,
+        d->feedback == FEEDBACK_OFF ? 7 : d->feedback == FEEDBACK_REPLACE ? 4 : 8, /* anchored, observer: 8 */
         preview_loop_step, d);
     m->r[R_nominal_spectral_radius] = d->nominal_spectral_radius;
     m->r[R_spectral_radius] = d->spectral_radius;
@@ -193,18 +216,26 @@ void model_outputs(ModelInstance *m) {
 fmi2Status model_step(ModelInstance *m, double t, double step) {
     PreviewData *d = (PreviewData *)m->data;
     const double T = d->T;
-    const double *preview = &m->r[R_zmp_preview];
-    double s[3], e, u;
-    int j;
-    (void)t;
+    double preview[PREVIEW_LENGTH], s[3], e, u, ref;
+    int j, lag;
     if (cart_table_check_step(m, step, T) != fmi2OK) return fmi2Error;
+    if ((lag = cart_table_preview_lag(m, t, T)) < 0) return fmi2Error;
+    cart_table_align(&m->r[R_zmp_preview], d->horizon, lag, d->lag.first[0], d->lag.have,
+                     preview);
+    /* the reference now, ref(t): zmp_ref, or (lag 1) the last step's zmp_ref */
+    ref = lag && d->lag.have ? d->lag.ref : m->r[R_zmp_ref];
+    d->lag.first[0] = m->r[R_zmp_preview];
+    d->lag.ref = m->r[R_zmp_ref];
+    d->lag.have = 1;
     cart_table_feedback_state(m, &d->fb, d->x, s);
     if (m->i[I_feedback] == FEEDBACK_REPLACE)
-        e = m->r[R_zmp_meas] - m->r[R_zmp_ref];
+        e = m->r[R_zmp_meas] - ref;
+    else if (m->i[I_feedback] == FEEDBACK_OBSERVER) /* the ZMP offset enters the error */
+        e = cart_table_zmp(s, d->h) + d->h * d->fb.dist - ref;
     else
-        e = cart_table_zmp(s, d->h) - m->r[R_zmp_ref];
+        e = cart_table_zmp(s, d->h) - ref;
     d->error_sum += e;
-    u = preview_jerk(d, d->error_sum, s, d->fb.dist);
+    u = preview_jerk(d, d->error_sum, s, m->i[I_feedback] == FEEDBACK_OBSERVER ? 0.0 : d->fb.dist);
     for (j = 0; j < d->horizon; j++) u -= d->gain_preview[j] * preview[j];
     cart_table_advance(m, &d->fb, d->x, s, T, u);
     d->jerk = u;
