@@ -28,6 +28,7 @@ HERE = Path(__file__).resolve().parent
 FMUS = HERE.parent / "fmus"
 NS = {
     **SSP_NS,
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 for prefix, uri in NS.items():
@@ -39,6 +40,7 @@ LAYOUT = {
     "gait": (0, 0, 20, 30),
     "push": (0, -22, 20, -12),
     "com": (32, 4, 52, 26),
+    "stab": (48, 34, 66, 54),
     "am": (64, 4, 84, 26),
     "plant": (96, -22, 120, 30),
 }
@@ -83,6 +85,23 @@ def feedback(cg: str) -> list[tuple[str, str, str, str]]:
     return wires
 
 
+def stabilized() -> list[tuple[str, str, str, str]]:
+    """walk_mpc_stabilized: the generator's command through the Stabilizer into AM (which adds
+    its offset after the Stabilizer), the Stabilizer fed the support now and the plant's
+    measured CoM, velocity, CoP and pivoting."""
+    cmd = ("com_x", "com_vx", "com_ax")
+    wires = [w for w in forward("Mpc") if w[2] != "am"]
+    wires += [("com", s, "stab", f"{s}_in") for s in cmd]
+    wires += [("stab", f"{s}_cmd", "am", f"{s}_in") for s in cmd]
+    wires += [("gait", "support_min_x", "stab", "support_min"),
+              ("gait", "support_max_x", "stab", "support_max")]
+    wires += support() + to_plant() + feedback("Mpc")
+    wires += [("plant", src, "stab", dst) for src, dst in
+              (("com_x_servo", "com_x_meas"), ("com_vx", "com_vx_meas"), ("cop_x", "zmp_meas"),
+               ("pivoting", "pivoting"))]
+    return wires
+
+
 SYSTEMS = {
     "controllers": ("The controller chain alone: GaitPlanner -> Mpc -> AngularMomentum, and Push",
                     {"gait": "GaitPlanner", "com": "Mpc", "am": "AngularMomentum", "push": "Push"},
@@ -102,10 +121,23 @@ SYSTEMS = {
                       {"gait": "fmi3/GaitPlanner", "com": "fmi3/Mpc", "am": "fmi3/AngularMomentum",
                        "push": "fmi3/Push", "plant": "NaoSagittal"},
                       forward("Mpc") + to_plant() + feedback("Mpc")),
+    "walk_mpc_stabilized": (
+        "Closed loop with the constrained MPC in feedback observer, the DCM Stabilizer and the "
+        "AM loop (issue 26)",
+        {"gait": "GaitPlanner", "com": "MpcConstrained", "stab": "Stabilizer",
+         "am": "AngularMomentum", "push": "Push", "plant": "NaoSagittal"},
+        stabilized()),
     "walk_preview": ("Closed loop with Kajita's preview control as CoM generator",
                      {"gait": "GaitPlanner", "com": "PreviewControl", "am": "AngularMomentum",
                       "push": "Push", "plant": "NaoSagittal"},
                      forward("PreviewControl") + to_plant() + feedback("PreviewControl")),
+}
+
+
+# Parameters a system sets on its components (SSD ParameterBindings with inline values):
+# component → parameter → (SSV type, value).
+PARAMETERS: dict[str, dict[str, dict[str, tuple[str, str]]]] = {
+    "walk_mpc_stabilized": {"com": {"feedback": ("Integer", "3")}},
 }
 
 
@@ -168,6 +200,17 @@ def write_system(name: str) -> ET.Element:
                 kinds[(comp, v.name)] = kind
         ET.SubElement(el, q("ssd", "ElementGeometry"),
                       {"x1": fmt(x1), "y1": fmt(y1), "x2": fmt(x2), "y2": fmt(y2)})
+        bound = PARAMETERS.get(name, {}).get(comp)
+        if bound:
+            values = ET.SubElement(ET.SubElement(ET.SubElement(
+                el, q("ssd", "ParameterBindings")), q("ssd", "ParameterBinding")),
+                q("ssd", "ParameterValues"))
+            pset = ET.SubElement(values, q("ssv", "ParameterSet"),
+                                 {"version": "1.0", "name": f"{name}.{comp}"})
+            params = ET.SubElement(pset, q("ssv", "Parameters"))
+            for pname, (ptype, value) in bound.items():
+                ET.SubElement(ET.SubElement(params, q("ssv", "Parameter"), {"name": pname}),
+                              q("ssv", ptype), {"value": value})
     connections = ET.SubElement(system, q("ssd", "Connections"))
     order = list(components)
     lanes: dict[tuple[str, str], list[str]] = {}

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from controller_fmu import AngularMomentum, Mpc, MpcConstrained, PreviewControl
+from controller_fmu import AngularMomentum, Mpc, MpcConstrained, PreviewControl, Stabilizer
 from controller_fmu.gait_planner import GaitPlanner
 from controller_fmu.reference import Reference
 from controller_fmu.spec import preview_names
@@ -34,7 +34,7 @@ def walking_previews(n: int, **plan: float) -> tuple[np.ndarray, np.ndarray]:
 
 REFERENCES: dict[str, type[Reference]] = {
     "Mpc": Mpc, "MpcConstrained": MpcConstrained, "PreviewControl": PreviewControl,
-    "AngularMomentum": AngularMomentum}
+    "AngularMomentum": AngularMomentum, "Stabilizer": Stabilizer}
 """The stateful blocks' references, by block name."""
 
 

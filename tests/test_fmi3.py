@@ -312,6 +312,8 @@ def block_inputs(name: str, md: object, n: int) -> list[dict[str, np.ndarray]]:
                 values[i] = plan[k]["zmp_ref"] + walks[i][k]
             elif i == "pivoting":
                 values[i] = bool(pivoting[k])
+            elif i == "preview_time":
+                values[i] = plan[k]["plan_time"]
             else:
                 values[i] = walks[i][k]
         steps.append(values)
@@ -325,6 +327,7 @@ TRIALS = {
     "PreviewControl": {"feedback": 2},
     "AngularMomentum": {},
     "Push": PUSH_TRIAL,
+    "Stabilizer": {"dcm_integral_gain": 1.0},
 }
 
 

@@ -19,7 +19,8 @@ from tests.paths import fmu_file
 REFERENCES = {"GaitPlanner": controller_fmu.GaitPlanner, "Mpc": controller_fmu.Mpc,
               "MpcConstrained": controller_fmu.MpcConstrained,
               "PreviewControl": controller_fmu.PreviewControl,
-              "AngularMomentum": controller_fmu.AngularMomentum, "Push": controller_fmu.Push}
+              "AngularMomentum": controller_fmu.AngularMomentum, "Push": controller_fmu.Push,
+              "Stabilizer": controller_fmu.Stabilizer}
 # Settings of the C block's QP solver (DAQP) that the reference's solver (quadprog) has no
 # counterpart for; every other parameter must be a field of the reference with the same default.
 SOLVER_SETTINGS = {"MpcConstrained": {"warm_start", "qp_max_iterations"}}
@@ -31,7 +32,7 @@ def test_fmpy_validate_finds_no_problem(name: str) -> None:
 
 
 UNITLESS = {"servo_damping", "feedback_gain", "disturbance_decay", "q_error", "r_input", "gain",
-            "rate_gain", "observer_gain", "observer_position_gain"}
+            "rate_gain", "observer_gain", "observer_position_gain", "dcm_gain"}
 
 
 @pytest.mark.parametrize("name", BLOCKS)

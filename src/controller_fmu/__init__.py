@@ -12,6 +12,7 @@ from controller_fmu.mpc_constrained import MpcConstrained
 from controller_fmu.preview_control import PreviewControl
 from controller_fmu.push import Push
 from controller_fmu.spec import PREVIEW_LENGTH
+from controller_fmu.stabilizer import Stabilizer
 
 __all__ = [
     "AngularMomentum",
@@ -22,4 +23,5 @@ __all__ = [
     "PREVIEW_LENGTH",
     "PreviewControl",
     "Push",
+    "Stabilizer",
 ]

@@ -26,7 +26,8 @@ import numpy as np
 SPEC_DIR = Path(__file__).parent / "blocks"
 SHARED = "shared"
 """blocks/shared.toml: what several blocks share."""
-BLOCKS = ("GaitPlanner", "Mpc", "MpcConstrained", "PreviewControl", "AngularMomentum", "Push")
+BLOCKS = ("GaitPlanner", "Mpc", "MpcConstrained", "PreviewControl", "AngularMomentum", "Push",
+          "Stabilizer")
 """The controller blocks, one blocks/NAME.toml each."""
 
 
