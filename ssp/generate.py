@@ -92,6 +92,7 @@ def stabilized() -> list[tuple[str, str, str, str]]:
     cmd = ("com_x", "com_vx", "com_ax")
     wires = [w for w in forward("Mpc") if w[2] != "am"]
     wires += [("com", s, "stab", f"{s}_in") for s in cmd]
+    wires.append(("com", "disturbance_acc", "stab", "disturbance_acc"))
     wires += [("stab", f"{s}_cmd", "am", f"{s}_in") for s in cmd]
     wires += [("gait", "support_min_x", "stab", "support_min"),
               ("gait", "support_max_x", "stab", "support_max")]

@@ -29,7 +29,7 @@ def random_inputs(n: int, seed: int) -> list[dict]:
     steps = []
     for k in range(n):
         x, v, a, dx, dv, p = walk[k]
-        steps.append({"com_x_in": x, "com_vx_in": v, "com_ax_in": a,
+        steps.append({"com_x_in": x, "com_vx_in": v, "com_ax_in": a, "disturbance_acc": 0.1 * p,
                       "com_x_meas": x + dx, "com_vx_meas": v + dv, "zmp_meas": x + p,
                       "support_min": x - 0.03 + (0.02 if k % 50 < 10 else 0.0),
                       "support_max": x + 0.04, "pivoting": 100 <= k < 130})
@@ -54,7 +54,8 @@ def test_c_matches_reference(params: dict) -> None:
 
 def test_the_law_from_its_inputs() -> None:
     """Independently of the reference: the DCMs, the desired CoP p_ref + k·(ξ − ξ_ref)
-    (unclamped, then clamped to the support less the margin), and the correction's rate
+    (unclamped, then clamped to the support less the margin), p_ref the generator's ZMP plus
+    the offset its disturbance estimate expects, and the correction's rate
     k_c·(p_d − p_meas) in com_vx_cmd, integrated into com_correction."""
     with FmuInstance(fmu_file("Stabilizer")) as fmu:
         fmu.initialize({})
@@ -68,9 +69,11 @@ def test_the_law_from_its_inputs() -> None:
         assert out["dcm"] == pytest.approx(xi, abs=1e-15)
         assert out["dcm_ref"] == pytest.approx(xi_ref, abs=1e-15)
         assert out["cop_desired"] == pytest.approx(p_d, abs=1e-15)
-        assert out["com_vx_cmd"] == pytest.approx(0.05 + 2.0 * p_d, abs=1e-15)
+        assert out["com_vx_cmd"] == pytest.approx(0.05 + 0.2 * p_d, abs=1e-15)
         fmu.do_step(0.01)
-        assert fmu.get("com_correction") == pytest.approx(0.01 * 2.0 * p_d, abs=1e-15)
+        assert fmu.get("com_correction") == pytest.approx(0.01 * 0.2 * p_d, abs=1e-15)
+        fmu.set({"disturbance_acc": 0.5})  # an expected CoP offset moves the reference CoP
+        assert fmu.get("cop_desired") == pytest.approx(p_d + 0.5 / OMEGA**2, abs=1e-15)
         fmu.set({"com_x_meas": 0.1})  # a DCM far ahead: the CoP clamps at the toe
         assert fmu.get("cop_desired") == pytest.approx(0.04 - 0.002, abs=1e-15)
 

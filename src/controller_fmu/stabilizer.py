@@ -4,8 +4,9 @@ After Englsberger, Ott, Albu-Schäffer (2015), "Three-dimensional bipedal walkin
 based on divergent component of motion", and Kajita et al. (2010), "Biped walking
 stabilization based on linear inverted pendulum tracking" (ZMP compliance), in the sagittal
 plane. ω = √(g/z_c); from the CoM generator's command (x_in, ẋ_in, ẍ_in) the reference DCM
-ξ_ref = x_in + ẋ_in/ω and ZMP p_ref = x_in − ẍ_in/ω²; from the plant the measured DCM
-ξ = x_meas + ẋ_meas/ω. The desired CoP
+ξ_ref = x_in + ẋ_in/ω and CoP p_ref = x_in − (ẍ_in − d)/ω², d the generator's disturbance
+estimate (its disturbance_acc: the CoP offset it expects, feedback observer); from the
+plant the measured DCM ξ = x_meas + ẋ_meas/ω. The desired CoP
 
     p_d = clamp(p_ref + k_ξ·(ξ − ξ_ref) + clamp(k_i·I, ±c_max), support_min + m, support_max − m),
 
@@ -91,7 +92,8 @@ class Stabilizer(Reference):
         omega = math.sqrt(self.gravity / self.com_height)
         dcm = i["com_x_meas"] + i["com_vx_meas"] / omega
         dcm_ref = i["com_x_in"] + i["com_vx_in"] / omega
-        p = (i["com_x_in"] - i["com_ax_in"] / (omega * omega) + self.dcm_gain * (dcm - dcm_ref)
+        p = (i["com_x_in"] - (i["com_ax_in"] - i["disturbance_acc"]) / (omega * omega)
+             + self.dcm_gain * (dcm - dcm_ref)
              + _clamp(self.dcm_integral_gain * self.integral, -cap, cap))
         lo, hi = i["support_min"] + self.zmp_margin, i["support_max"] - self.zmp_margin
         if lo > hi:

@@ -2,8 +2,9 @@
  * (Kajita et al. 2010) on a position-controlled robot. Python reference:
  * controller_fmu/stabilizer.py.
  *
- * omega = sqrt(g / z_c); the reference DCM xi_ref = x_in + v_in / omega and ZMP
- * p_ref = x_in - a_in / omega^2 come from the CoM generator's command, the measured DCM
+ * omega = sqrt(g / z_c); the reference DCM xi_ref = x_in + v_in / omega and CoP
+ * p_ref = x_in - (a_in - d) / omega^2 come from the CoM generator's command and its
+ * disturbance estimate d (an offset of the CoP the generator expects, feedback observer), the measured DCM
  * xi = x_meas + v_meas / omega from the plant. The desired CoP is
  *   p_d = clamp(p_ref + k_xi (xi - xi_ref) + k_i I, support_min + margin, support_max - margin)
  * with I the integral of the DCM error (its CoP share bounded by max_correction). The CoM
@@ -44,7 +45,7 @@ static Law law(const ModelInstance *m) {
     l.omega = sqrt(m->r[R_gravity] / m->r[R_com_height]);
     l.dcm = m->r[R_com_x_meas] + m->r[R_com_vx_meas] / l.omega;
     l.dcm_ref = m->r[R_com_x_in] + m->r[R_com_vx_in] / l.omega;
-    p = m->r[R_com_x_in] - m->r[R_com_ax_in] / (l.omega * l.omega) +
+    p = m->r[R_com_x_in] - (m->r[R_com_ax_in] - m->r[R_disturbance_acc]) / (l.omega * l.omega) +
         m->r[R_dcm_gain] * (l.dcm - l.dcm_ref) +
         clamp(m->r[R_dcm_integral_gain] * d->integral, -cap, cap);
     if (lo > hi) lo = hi = (lo + hi) / 2; /* a support narrower than the margins: its middle */

@@ -1,0 +1,125 @@
+"""Issue 26's table: push capacity of the stabilizing variants beside the paper's open loop.
+
+    .venv/bin/python benchmarks/stabilization.py [--workers 2] [--rows mpc preview observer]
+        [--pushes 0.1 1 3hs] [--settings standing walking] [--stances servo cop] [--am off on]
+
+Rows (--rows): the paper's open loop with Mpc and with PreviewControl, MpcConstrained with
+feedback anchored and observer, and the stabilized system (walk_mpc_stabilized: the
+observer, the Stabilizer, the AM loop). "observer + capture" has no row: MpcConstrained's
+capture_constraint is not built. Columns: the pushes (0.1 s and 1 s rectangles, a 3 s half
+sine), standing and walking, the servo and cop stance; each row with the AM loop off and
+on. A cell is the largest force that does not fell the robot (orchestrator.sweep.find_max,
+one Dask sweep per row, setting and push, to --tolerance), its ratio to the best open-loop
+row's in the same run, and its governing ceiling (benchmarks.capacity_table.governing; for
+the 3 s half-sine the static ceiling M·g·(toe_x − heel_x)/z with the plant's defaults,
+11.9 N, without the margins). Walking, `--scan` forces below the bisected capacity are run
+too and the least that fells is printed ("falls at"). Only the cells asked for are run: the
+whole table is 5 rows × 2 loops × 3 pushes × 2 settings × 2 stances.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from benchmarks.capacity_table import governing
+from orchestrator.sweep import add_ceilings, find_max, spec_for, start_client
+
+ROOT = Path(__file__).resolve().parents[1]
+
+ROWS = {  # key: (system, --set values, label, open loop)
+    "mpc": ("walk_mpc", {}, "Mpc, open loop (the paper)", True),
+    "preview": ("walk_preview", {}, "PreviewControl, open loop", True),
+    "anchored": ("walk_mpc_constrained", {"com.feedback": "2"}, "MpcConstrained anchored",
+                 False),
+    "observer": ("walk_mpc_constrained", {"com.feedback": "3"}, "MpcConstrained observer",
+                 False),
+    "stabilized": ("walk_mpc_stabilized", {}, "stabilized (observer + Stabilizer)", False),
+}
+PUSHES = {"0.1": (0.1, "1"), "1": (1.0, "1"), "3hs": (3.0, "2")}  # duration s, push.shape
+STANCES = {"servo": 0.0, "cop": 1.0}
+LOOPS = {"off": 0.0, "on": 1.0}
+STATIC_CEILING = 4.5 * 9.81 * (0.04 + 0.03) / 0.26  # N, the CoM leant to the heel
+
+
+def cell_rows(key: str, setting: str, push: str, stances: list[str], loops: list[str],
+              client: object, tolerance: float, scan: int) -> list[dict]:
+    """The find_max rows of one row, setting and push over the stances and loops."""
+    system, sets, _, _ = ROWS[key]
+    duration, shape = PUSHES[push]
+    ssp = ROOT / "fmus" / f"{system}.ssp"
+    psets = [ROOT / "ssp" / "parameters" / f"push_{setting}.ssv"]
+    sets = {**sets, "push.duration": str(duration), "push.shape": shape}
+    spec = spec_for(ssp, psets, sets, stop_time=5.0 + duration + 3.0)
+    others = [("am.enabled", [LOOPS[x] for x in loops]),
+              ("plant.stance_mode", [STANCES[s] for s in stances])]
+    rows = find_max(spec, ("push.force", [0.0, 60.0]), others, client, tolerance=tolerance,
+                    progress=False, scan=scan if setting == "walking" else 0, scan_from=0.5)
+    add_ceilings(rows, ssp, psets, sets, "push.force")
+    return rows
+
+
+def capacity(row: dict) -> float | None:
+    """The bisected capacity (N) of a find_max row, or None (error, or falls unpushed)."""
+    value = row.get("push.force_max")
+    if row.get("error") or value in ("", None, "None") or float(value) == 0.0:
+        return None
+    return float(value)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--rows", nargs="+", choices=list(ROWS), default=list(ROWS))
+    ap.add_argument("--pushes", nargs="+", choices=list(PUSHES), default=list(PUSHES))
+    ap.add_argument("--settings", nargs="+", choices=("standing", "walking"),
+                    default=["standing", "walking"])
+    ap.add_argument("--stances", nargs="+", choices=list(STANCES), default=list(STANCES))
+    ap.add_argument("--am", nargs="+", choices=list(LOOPS), default=list(LOOPS))
+    ap.add_argument("--tolerance", type=float, default=0.01)
+    ap.add_argument("--scan", type=int, default=20, help="walking: forces scanned below")
+    args = ap.parse_args()
+    client, cluster = start_client(args.workers, None)
+    results: dict[tuple, dict] = {}
+    try:
+        for key in args.rows:
+            for setting in args.settings:
+                for push in args.pushes:
+                    for row in cell_rows(key, setting, push, args.stances, args.am, client,
+                                         args.tolerance, args.scan):
+                        loop = "on" if float(row["am.enabled"]) else "off"
+                        stance = "cop" if float(row["plant.stance_mode"]) else "servo"
+                        results[key, loop, setting, push, stance] = row
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    cols = [(st, p, s) for st in args.settings for p in args.pushes for s in args.stances]
+    print("| row | AM loop | " + " | ".join(f"{st} {p} {s}" for st, p, s in cols) + " |")
+    print("|---|---|" + "---|" * len(cols))
+    for key in args.rows:
+        for loop in args.am:
+            cells = []
+            for st, p, s in cols:
+                row = results[key, loop, st, p, s]
+                cap = capacity(row)
+                if cap is None:
+                    cells.append("error" if row.get("error") else "falls unpushed")
+                    continue
+                best = [capacity(results[k, loop, st, p, s]) for k in args.rows
+                        if ROWS[k][3]]
+                best = max((b for b in best if b is not None), default=math.nan)
+                ceiling = STATIC_CEILING if p == "3hs" else governing(row)
+                cell = f"{cap:.2f} N ({cap / best:.2f}× open loop, {cap / ceiling:.2f} of " \
+                       f"{ceiling:.1f})"
+                first = row.get("push.force_first_fall")
+                if first not in ("", None, "None"):
+                    cell += f"; falls at {float(first):.2f}"
+                cells.append(cell)
+            print(f"| {ROWS[key][2]} | {loop} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
