@@ -1,6 +1,6 @@
 """Issue 26's table: push capacity of the stabilizing variants beside the paper's open loop.
 
-    .venv/bin/python benchmarks/stabilization.py [--workers 2] [--rows mpc preview observer]
+    .venv/bin/python -m benchmarks.stabilization [--workers 2] [--rows mpc preview observer]
         [--pushes 0.1 1 3hs] [--settings standing walking] [--stances servo cop] [--am off on]
 
 Rows (--rows): the paper's open loop with Mpc and with PreviewControl, MpcConstrained with

@@ -224,3 +224,31 @@ def test_the_planner_support_previews_match_its_own_bounds() -> None:
     plan = planner.at(np.arange(1, PREVIEW_LENGTH + 1) * T)
     np.testing.assert_array_equal(previews["support_min_preview"][0], plan["support_min_x"])
     np.testing.assert_array_equal(previews["support_max_preview"][0], plan["support_max_x"])
+
+
+@pytest.mark.parametrize("params", [{"capture_constraint": True},
+                                    {"capture_constraint": True, "feedback": 3}])
+def test_capture_constraint_c_matches_reference(params: dict) -> None:
+    """capture_constraint: the DCM x + ẋ/ω at the end of the horizon inside that sample's
+    support; C (DAQP) against the reference (quadprog) to 1e-7 on the fast plan (the
+    observer's offset shifting the bound too), and the row changes the walk."""
+    previews = plan_previews(300, **FAST)
+    measured, pivoting = measured_walk(300, 8)
+    inputs = constrained_inputs(previews)
+    for k, step in enumerate(inputs):
+        step["zmp_meas"] = measured[k, 0]
+    names = ("com_x", "com_vx", "com_ax", "zmp", "disturbance_acc", "qp_status",
+             "active_constraints")
+    with FmuInstance(fmu_file("MpcConstrained")) as fmu:
+        fmu.initialize(params)
+        c = step_through(fmu, inputs, names, measured, pivoting)
+        assert not fmu.errors(), fmu.errors()
+    ref = MpcConstrained(**{k: v for k, v in params.items()})
+    py = step_through(ref, inputs, names, measured, pivoting)
+    np.testing.assert_array_equal(c["qp_status"], py["qp_status"])
+    for name in ("com_x", "com_vx", "com_ax", "zmp", "disturbance_acc"):
+        np.testing.assert_allclose(c[name], py[name], rtol=1e-7, atol=1e-7, err_msg=name)
+    free = step_through(MpcConstrained(**{k: v for k, v in params.items()
+                                          if k != "capture_constraint"}),
+                        inputs, names, measured, pivoting)
+    assert np.max(np.abs(free["com_x"] - py["com_x"])) > 1e-4  # the row changes the walk

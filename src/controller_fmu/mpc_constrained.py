@@ -21,7 +21,12 @@ import numpy as np
 import quadprog
 
 from controller_fmu.mpc import Mpc, check_step
-from controller_fmu.spec import PREVIEW_LENGTH, QpStatus, starts  # noqa: F401 - in the Example
+from controller_fmu.spec import (  # noqa: F401 - PREVIEW_LENGTH in the Example
+    PREVIEW_LENGTH,
+    Feedback,
+    QpStatus,
+    starts,
+)
 
 _STARTS = starts("MpcConstrained")  # the parameters' defaults: blocks/MpcConstrained.toml
 
@@ -71,6 +76,7 @@ class MpcConstrained(Mpc):
     """
 
     zmp_margin: float = _STARTS["zmp_margin"]
+    capture_constraint: bool = _STARTS["capture_constraint"]
     acc_max: float = _STARTS["acc_max"]
     jerk_max: float = _STARTS["jerk_max"]
     qp_status: int = QpStatus.SOLVED
@@ -91,6 +97,11 @@ class MpcConstrained(Mpc):
             rows.append(T * np.tril(np.ones((n, n))))
         if self.jerk_max > 0:
             rows.append(np.eye(n))
+        if self.capture_constraint:  # the DCM x + ẋ/ω at k + N per jerk u_{k+i}
+            k = n - 1 - np.arange(n, dtype=float)
+            rows.append(((1 + 3 * k + 3 * k * k) * T**3 / 6
+                         + (2 * k + 1) * T * T / 2 * np.sqrt(self.com_height / self.gravity)
+                         )[None, :])
         self.G = np.vstack(rows)
         # the same QP in the ZMP coordinates Z: U = P (Z − Px x) with P = Pu⁻¹
         self.Pu_inv = np.linalg.inv(self.Pu)
@@ -114,6 +125,13 @@ class MpcConstrained(Mpc):
         if self.jerk_max > 0:
             lower.append(np.full(n, -self.jerk_max))
             upper.append(np.full(n, self.jerk_max))
+        if self.capture_constraint:
+            nt, iw = n * self.sample_time, np.sqrt(self.com_height / self.gravity)  # 1/ω
+            xi = x[0] + nt * x[1] + nt * nt / 2 * x[2] + iw * (x[1] + nt * x[2])
+            xi += (self.com_height / self.gravity * disturbance if self.mode == Feedback.OBSERVER
+                   else (nt * nt / 2 + iw * nt) * disturbance)
+            lower.append(np.array([support_min[n - 1] + self.zmp_margin - xi]))
+            upper.append(np.array([support_max[n - 1] - self.zmp_margin - xi]))
         return QP(self.H, self.Pu.T @ (free - zmp_preview[:n]), self.G,
                   np.concatenate(lower), np.concatenate(upper), free)
 

@@ -27,7 +27,7 @@
 #include "mpc_core.h"
 
 #define N_MAX MPC_N_MAX
-#define M_MAX (3 * N_MAX) /* jerk bounds, ZMP rows, acceleration rows */
+#define M_MAX (3 * N_MAX + 1) /* jerk bounds, ZMP rows, acceleration rows, capture row */
 /* fill_qp reads the support previews over the horizon (at most N_MAX samples). */
 STATIC_ASSERT(COUNT_support_min_preview == N_MAX, support_min_preview_length);
 STATIC_ASSERT(COUNT_support_max_preview == N_MAX, support_max_preview_length);
@@ -36,7 +36,7 @@ STATIC_ASSERT(COUNT_support_max_preview == N_MAX, support_max_preview_length);
 /* What the solver's matrices are built from; the workspace is rebuilt when it changes (on
  * initialization, a reset, or restoring an FMU state saved with other parameters). */
 typedef struct {
-    int n, with_jerk, with_acc, max_iter;
+    int n, with_jerk, with_acc, with_capture, max_iter;
     double T, h, alpha;
 } SolverKey;
 
@@ -61,7 +61,8 @@ typedef struct {
     DAQPProblem qp;
     DAQPSettings settings;
     double H[N_MAX * N_MAX];
-    double A[2 * N_MAX * N_MAX];    /* ZMP rows Pu, then acceleration rows T·(lower ones) */
+    double A[(2 * N_MAX + 1) * N_MAX]; /* ZMP rows Pu, acceleration rows T·(lower ones),
+                                          the capture row */
     double f[N_MAX], bl[M_MAX], bu[M_MAX], u[N_MAX], lam[M_MAX];
     double zref[N_MAX], lo[N_MAX], hi[N_MAX]; /* the previews aligned with the rows */
     int qp_sense[M_MAX];
@@ -87,6 +88,7 @@ static SolverKey solver_key(const ModelInstance *m, const MpcGains *g) {
     k.n = g->horizon;
     k.with_jerk = m->r[R_jerk_max] > 0.0;
     k.with_acc = m->r[R_acc_max] > 0.0;
+    k.with_capture = m->b[B_capture_constraint] != 0;
     k.max_iter = m->i[I_qp_max_iterations];
     k.T = m->r[R_sample_time];
     k.h = g->h;
@@ -110,6 +112,12 @@ static fmi2Status solver_setup(ModelInstance *m, const SolverKey *key) {
     if (key->with_acc) /* ẍ_{k+j} = ẍ_k + T·(u_k + … + u_{k+j-1}) */
         for (i = 0; i < N; i++)
             for (j = 0; j < N; j++) w->A[(N + i) * N + j] = j <= i ? key->T : 0.0;
+    if (key->with_capture) /* the DCM x + ẋ/ω at k + N per jerk u_{k+i} */
+        for (i = 0; i < N; i++) {
+            const double kk = (double)(N - 1 - i), T = key->T;
+            w->A[(size_t)rows * N + i] = (1 + 3 * kk + 3 * kk * kk) * T * T * T / 6 +
+                                         (2 * kk + 1) * T * T / 2 * sqrt(key->h);
+        }
     memset(w->f, 0, sizeof w->f);
     for (i = 0; i < M_MAX; i++) {
         w->bl[i] = -DAQP_INF;
@@ -118,7 +126,7 @@ static fmi2Status solver_setup(ModelInstance *m, const SolverKey *key) {
     }
     memset(&w->qp, 0, sizeof w->qp);
     w->qp.n = key->n;
-    w->qp.m = ms + rows;
+    w->qp.m = ms + rows + key->with_capture;
     w->qp.ms = ms;
     w->qp.H = w->H;
     w->qp.f = w->f;
@@ -176,6 +184,8 @@ static void warm_start(const ModelInstance *m, const McData *d, McWork *w) {
             w->qp_sense[b * n + j] =
                 mode == 0 || from >= n ? 0 : d->sense[b * n + from] & (DAQP_ACTIVE | DAQP_LOWER);
         }
+    if (w->key.with_capture) /* the capture row, last: kept as it was */
+        w->qp_sense[w->qp.m - 1] = mode == 0 ? 0 : d->sense[w->qp.m - 1] & (DAQP_ACTIVE | DAQP_LOWER);
 }
 
 /* Bounds and linear term of this step's QP from state x, the disturbance dist (m/s²) and the
@@ -209,6 +219,13 @@ static int fill_qp(const ModelInstance *m, McWork *w, const double x[3], double 
             w->bl[ms + n + j] = -m->r[R_acc_max] - x[2];
             w->bu[ms + n + j] = m->r[R_acc_max] - x[2];
         }
+    if (w->key.with_capture) { /* lo[N] + margin ≤ ξ_{k+N} (+ the ZMP offset) ≤ hi[N] − margin */
+        const double nt = (double)n * T, iw = sqrt(h); /* 1/ω */
+        double xi = x[0] + nt * x[1] + nt * nt / 2 * x[2] + iw * (x[1] + nt * x[2]);
+        xi += m->i[I_feedback] == FEEDBACK_OBSERVER ? h * dist : (nt * nt / 2 + iw * nt) * dist;
+        w->bl[w->qp.m - 1] = lo[n - 1] + margin - xi;
+        w->bu[w->qp.m - 1] = hi[n - 1] - margin - xi;
+    }
     return empty;
 }
 
