@@ -4,9 +4,9 @@
         [--pushes 0.1 1 3hs] [--settings standing walking] [--stances servo cop] [--am off on]
 
 Rows (--rows): the paper's open loop with Mpc and with PreviewControl, MpcConstrained with
-feedback anchored and observer, and the stabilized system (walk_mpc_stabilized: the
-observer, the Stabilizer, the AM loop). "observer + capture" has no row: MpcConstrained's
-capture_constraint is not built. Columns: the pushes (0.1 s and 1 s rectangles, a 3 s half
+feedback anchored, observer, and observer with capture_constraint, and the stabilized system
+(walk_mpc_stabilized: the observer, the capture constraint, the Stabilizer, the AM loop).
+Columns: the pushes (0.1 s and 1 s rectangles, a 3 s half
 sine), standing and walking, the servo and cop stance; each row with the AM loop off and
 on. A cell is the largest force that does not fell the robot (orchestrator.sweep.find_max,
 one Dask sweep per row, setting and push, to --tolerance), its ratio to the best open-loop
@@ -14,7 +14,7 @@ row's in the same run, and its governing ceiling (benchmarks.capacity_table.gove
 the 3 s half-sine the static ceiling M·g·(toe_x − heel_x)/z with the plant's defaults,
 11.9 N, without the margins). Walking, `--scan` forces below the bisected capacity are run
 too and the least that fells is printed ("falls at"). Only the cells asked for are run: the
-whole table is 5 rows × 2 loops × 3 pushes × 2 settings × 2 stances.
+whole table is 6 rows × 2 loops × 3 pushes × 2 settings × 2 stances.
 """
 
 from __future__ import annotations
@@ -35,7 +35,10 @@ ROWS = {  # key: (system, --set values, label, open loop)
                  False),
     "observer": ("walk_mpc_constrained", {"com.feedback": "3"}, "MpcConstrained observer",
                  False),
-    "stabilized": ("walk_mpc_stabilized", {}, "stabilized (observer + Stabilizer)", False),
+    "capture": ("walk_mpc_constrained", {"com.feedback": "3", "com.capture_constraint": "true"},
+                "MpcConstrained observer + capture", False),
+    "stabilized": ("walk_mpc_stabilized", {}, "stabilized (observer + capture + Stabilizer)",
+                   False),
 }
 PUSHES = {"0.1": (0.1, "1"), "1": (1.0, "1"), "3hs": (3.0, "2")}  # duration s, push.shape
 STANCES = {"servo": 0.0, "cop": 1.0}

@@ -123,8 +123,8 @@ SYSTEMS = {
                        "push": "fmi3/Push", "plant": "NaoSagittal"},
                       forward("Mpc") + to_plant() + feedback("Mpc")),
     "walk_mpc_stabilized": (
-        "Closed loop with the constrained MPC in feedback observer, the DCM Stabilizer and the "
-        "AM loop (issue 26)",
+        "Closed loop with the constrained MPC (feedback observer, capture constraint), the DCM "
+        "Stabilizer and the AM loop (issue 26)",
         {"gait": "GaitPlanner", "com": "MpcConstrained", "stab": "Stabilizer",
          "am": "AngularMomentum", "push": "Push", "plant": "NaoSagittal"},
         stabilized()),
@@ -138,7 +138,8 @@ SYSTEMS = {
 # Parameters a system sets on its components (SSD ParameterBindings with inline values):
 # component → parameter → (SSV type, value).
 PARAMETERS: dict[str, dict[str, dict[str, tuple[str, str]]]] = {
-    "walk_mpc_stabilized": {"com": {"feedback": ("Integer", "3")}},
+    "walk_mpc_stabilized": {"com": {"feedback": ("Integer", "3"),
+                                    "capture_constraint": ("Boolean", "true")}},
 }
 
 
