@@ -166,7 +166,7 @@ def test_harness_catches_a_broken_glue(mutant: str, harness: Path, tmp_path: Pat
 
 FMI3_LETTER = {"Float64": "F", "Int32": "I", "Enumeration": "E", "UInt64": "U", "Boolean": "B"}
 FMI3_CAUSALITY = {**CAUSALITY_LETTER, "structuralParameter": "s"}
-FMI3_VALGRIND_OPS = {"Mpc": 400, "MpcConstrained": 300}  # gains O(N^3), a QP per step
+FMI3_VALGRIND_OPS = {"Mpc": 400, "MpcConstrained": 450}  # gains O(N^3), a QP per step
 FMI3_VALGRIND_DEFAULT_OPS = 1500
 FMI3_NATIVE_OPS = 2000
 FMI3_NATIVE_SEEDS = (1, 2, 3)

@@ -124,8 +124,9 @@ def test_an_unstable_observer_is_refused_by_name(block: str, params: dict, named
     with FmuInstance(fmu_file(block)) as fmu:
         with pytest.raises(FMICallException):
             fmu.initialize({"feedback": OBSERVER} | params)
-        assert any(named in e and "observer is unstable" in e for e in fmu.errors()), \
-            fmu.errors()
+        # outside [0, 2] the range check refuses it, at 0 and 2 the observer's own check
+        why = "observer is unstable" if 0.0 <= next(iter(params.values())) <= 2.0 else named
+        assert any(named in e and why in e for e in fmu.errors()), fmu.errors()
     with pytest.raises(ValueError, match=named):
         REFERENCES[block](feedback="observer", **params)
     REFERENCES[block](**params)
