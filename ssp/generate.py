@@ -28,6 +28,7 @@ HERE = Path(__file__).resolve().parent
 FMUS = HERE.parent / "fmus"
 NS = {
     **SSP_NS,
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 for prefix, uri in NS.items():
@@ -39,6 +40,7 @@ LAYOUT = {
     "gait": (0, 0, 20, 30),
     "push": (0, -22, 20, -12),
     "com": (32, 4, 52, 26),
+    "stab": (48, 34, 66, 54),
     "am": (64, 4, 84, 26),
     "plant": (96, -22, 120, 30),
 }
@@ -49,6 +51,7 @@ LANE_Y = 1.0  # wires from the planner to the plant run under the CoM generator 
 def forward(cg: str) -> list[tuple[str, str, str, str]]:
     """Signal wires from the planner through the CoM generator and AM to the plant."""
     wires = [("gait", p, "com", p) for p in PREVIEW]
+    wires.append(("gait", "plan_time", "com", "preview_time"))
     if cg == "PreviewControl":
         wires.append(("gait", "zmp_ref", "com", "zmp_ref"))
     wires += [("com", s, "am", f"{s}_in") for s in ("com_x", "com_vx", "com_ax")]
@@ -72,14 +75,31 @@ def to_plant() -> list[tuple[str, str, str, str]]:
 
 def feedback(cg: str) -> list[tuple[str, str, str, str]]:
     """The plant's sensors back to AM and to the CoM generator (used with its feedback
-    replace or anchored): the measured CoM state (its position in the frame of com_x_cmd,
-    com_x_servo) and whether a sole is pivoting."""
+    replace, anchored or observer): the measured CoM state (its position in the frame of
+    com_x_cmd, com_x_servo), the CoP and whether a sole is pivoting."""
     wires = [("plant", "theta", "am", "theta"), ("plant", "theta_rate", "am", "theta_rate")]
     wires += [("plant", src, "com", f"{s}_meas") for src, s in
               (("com_x_servo", "com_x"), ("com_vx", "com_vx"), ("com_ax", "com_ax"))]
     wires.append(("plant", "pivoting", "com", "pivoting"))
-    if cg == "PreviewControl":
-        wires.append(("plant", "cop_x", "com", "zmp_meas"))
+    wires.append(("plant", "cop_x", "com", "zmp_meas"))
+    return wires
+
+
+def stabilized() -> list[tuple[str, str, str, str]]:
+    """walk_mpc_stabilized: the generator's command through the Stabilizer into AM (which adds
+    its offset after the Stabilizer), the Stabilizer fed the support now and the plant's
+    measured CoM, velocity, CoP and pivoting."""
+    cmd = ("com_x", "com_vx", "com_ax")
+    wires = [w for w in forward("Mpc") if w[2] != "am"]
+    wires += [("com", s, "stab", f"{s}_in") for s in cmd]
+    wires.append(("com", "disturbance_acc", "stab", "disturbance_acc"))
+    wires += [("stab", f"{s}_cmd", "am", f"{s}_in") for s in cmd]
+    wires += [("gait", "support_min_x", "stab", "support_min"),
+              ("gait", "support_max_x", "stab", "support_max")]
+    wires += support() + to_plant() + feedback("Mpc")
+    wires += [("plant", src, "stab", dst) for src, dst in
+              (("com_x_servo", "com_x_meas"), ("com_vx", "com_vx_meas"), ("cop_x", "zmp_meas"),
+               ("pivoting", "pivoting"))]
     return wires
 
 
@@ -102,10 +122,24 @@ SYSTEMS = {
                       {"gait": "fmi3/GaitPlanner", "com": "fmi3/Mpc", "am": "fmi3/AngularMomentum",
                        "push": "fmi3/Push", "plant": "NaoSagittal"},
                       forward("Mpc") + to_plant() + feedback("Mpc")),
+    "walk_mpc_stabilized": (
+        "Closed loop with the constrained MPC (feedback observer, capture constraint), the DCM "
+        "Stabilizer and the AM loop (issue 26)",
+        {"gait": "GaitPlanner", "com": "MpcConstrained", "stab": "Stabilizer",
+         "am": "AngularMomentum", "push": "Push", "plant": "NaoSagittal"},
+        stabilized()),
     "walk_preview": ("Closed loop with Kajita's preview control as CoM generator",
                      {"gait": "GaitPlanner", "com": "PreviewControl", "am": "AngularMomentum",
                       "push": "Push", "plant": "NaoSagittal"},
                      forward("PreviewControl") + to_plant() + feedback("PreviewControl")),
+}
+
+
+# Parameters a system sets on its components (SSD ParameterBindings with inline values):
+# component → parameter → (SSV type, value).
+PARAMETERS: dict[str, dict[str, dict[str, tuple[str, str]]]] = {
+    "walk_mpc_stabilized": {"com": {"feedback": ("Integer", "3"),
+                                    "capture_constraint": ("Boolean", "true")}},
 }
 
 
@@ -168,6 +202,17 @@ def write_system(name: str) -> ET.Element:
                 kinds[(comp, v.name)] = kind
         ET.SubElement(el, q("ssd", "ElementGeometry"),
                       {"x1": fmt(x1), "y1": fmt(y1), "x2": fmt(x2), "y2": fmt(y2)})
+        bound = PARAMETERS.get(name, {}).get(comp)
+        if bound:
+            values = ET.SubElement(ET.SubElement(ET.SubElement(
+                el, q("ssd", "ParameterBindings")), q("ssd", "ParameterBinding")),
+                q("ssd", "ParameterValues"))
+            pset = ET.SubElement(values, q("ssv", "ParameterSet"),
+                                 {"version": "1.0", "name": f"{name}.{comp}"})
+            params = ET.SubElement(pset, q("ssv", "Parameters"))
+            for pname, (ptype, value) in bound.items():
+                ET.SubElement(ET.SubElement(params, q("ssv", "Parameter"), {"name": pname}),
+                              q("ssv", ptype), {"value": value})
     connections = ET.SubElement(system, q("ssd", "Connections"))
     order = list(components)
     lanes: dict[tuple[str, str], list[str]] = {}

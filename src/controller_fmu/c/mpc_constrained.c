@@ -27,7 +27,7 @@
 #include "mpc_core.h"
 
 #define N_MAX MPC_N_MAX
-#define M_MAX (3 * N_MAX) /* jerk bounds, ZMP rows, acceleration rows */
+#define M_MAX (3 * N_MAX + 1) /* jerk bounds, ZMP rows, acceleration rows, capture row */
 /* fill_qp reads the support previews over the horizon (at most N_MAX samples). */
 STATIC_ASSERT(COUNT_support_min_preview == N_MAX, support_min_preview_length);
 STATIC_ASSERT(COUNT_support_max_preview == N_MAX, support_max_preview_length);
@@ -36,7 +36,7 @@ STATIC_ASSERT(COUNT_support_max_preview == N_MAX, support_max_preview_length);
 /* What the solver's matrices are built from; the workspace is rebuilt when it changes (on
  * initialization, a reset, or restoring an FMU state saved with other parameters). */
 typedef struct {
-    int n, with_jerk, with_acc, max_iter;
+    int n, with_jerk, with_acc, with_capture, max_iter;
     double T, h, alpha;
 } SolverKey;
 
@@ -47,6 +47,7 @@ typedef struct {
     double s[3];                    /* the state this step starts from (feedback) */
     double jerk;                    /* jerk applied over the last step */
     Feedback fb;
+    PreviewLag lag;                 /* the previews' timing (cart_table_preview_lag) */
     int sense[M_MAX];               /* the last optimal working set (DAQP sense bits) */
     int status, active, iterations;
     int failing;                    /* the last step fell back */
@@ -60,8 +61,10 @@ typedef struct {
     DAQPProblem qp;
     DAQPSettings settings;
     double H[N_MAX * N_MAX];
-    double A[2 * N_MAX * N_MAX];    /* ZMP rows Pu, then acceleration rows T·(lower ones) */
+    double A[(2 * N_MAX + 1) * N_MAX]; /* ZMP rows Pu, acceleration rows T·(lower ones),
+                                          the capture row */
     double f[N_MAX], bl[M_MAX], bu[M_MAX], u[N_MAX], lam[M_MAX];
+    double zref[N_MAX], lo[N_MAX], hi[N_MAX]; /* the previews aligned with the rows */
     int qp_sense[M_MAX];
     double scratch[MPC_GAINS_SCRATCH];
 } McWork;
@@ -85,6 +88,7 @@ static SolverKey solver_key(const ModelInstance *m, const MpcGains *g) {
     k.n = g->horizon;
     k.with_jerk = m->r[R_jerk_max] > 0.0;
     k.with_acc = m->r[R_acc_max] > 0.0;
+    k.with_capture = m->b[B_capture_constraint] != 0;
     k.max_iter = m->i[I_qp_max_iterations];
     k.T = m->r[R_sample_time];
     k.h = g->h;
@@ -108,6 +112,12 @@ static fmi2Status solver_setup(ModelInstance *m, const SolverKey *key) {
     if (key->with_acc) /* ẍ_{k+j} = ẍ_k + T·(u_k + … + u_{k+j-1}) */
         for (i = 0; i < N; i++)
             for (j = 0; j < N; j++) w->A[(N + i) * N + j] = j <= i ? key->T : 0.0;
+    if (key->with_capture) /* the DCM x + ẋ/ω at k + N per jerk u_{k+i} */
+        for (i = 0; i < N; i++) {
+            const double kk = (double)(N - 1 - i), T = key->T;
+            w->A[(size_t)rows * N + i] = (1 + 3 * kk + 3 * kk * kk) * T * T * T / 6 +
+                                         (2 * kk + 1) * T * T / 2 * sqrt(key->h);
+        }
     memset(w->f, 0, sizeof w->f);
     for (i = 0; i < M_MAX; i++) {
         w->bl[i] = -DAQP_INF;
@@ -116,7 +126,7 @@ static fmi2Status solver_setup(ModelInstance *m, const SolverKey *key) {
     }
     memset(&w->qp, 0, sizeof w->qp);
     w->qp.n = key->n;
-    w->qp.m = ms + rows;
+    w->qp.m = ms + rows + key->with_capture;
     w->qp.ms = ms;
     w->qp.H = w->H;
     w->qp.f = w->f;
@@ -147,6 +157,7 @@ fmi2Status model_init(ModelInstance *m) {
     memset(d->x, 0, sizeof d->x);
     memset(d->s, 0, sizeof d->s);
     memset(&d->fb, 0, sizeof d->fb);
+    memset(&d->lag, 0, sizeof d->lag);
     memset(d->sense, 0, sizeof d->sense);
     d->jerk = 0.0;
     d->status = QP_STATUS_SOLVED;
@@ -173,20 +184,21 @@ static void warm_start(const ModelInstance *m, const McData *d, McWork *w) {
             w->qp_sense[b * n + j] =
                 mode == 0 || from >= n ? 0 : d->sense[b * n + from] & (DAQP_ACTIVE | DAQP_LOWER);
         }
+    if (w->key.with_capture) /* the capture row, last: kept as it was */
+        w->qp_sense[w->qp.m - 1] = mode == 0 ? 0 : d->sense[w->qp.m - 1] & (DAQP_ACTIVE | DAQP_LOWER);
 }
 
 /* Bounds and linear term of this step's QP from state x, the disturbance dist (m/s²) and the
  * previews; returns the first sample (1-based) whose support bounds leave no room once the
- * margin is taken, or 0. */
+ * margin is taken, or 0. The previews are w->zref, w->lo, w->hi (align_previews). */
 static int fill_qp(const ModelInstance *m, McWork *w, const double x[3], double dist) {
     const int n = w->key.n, ms = w->qp.ms;
     const double T = w->key.T, h = w->key.h, margin = m->r[R_zmp_margin];
-    const double *zref = &m->r[R_zmp_preview], *lo = &m->r[R_support_min_preview],
-                 *hi = &m->r[R_support_max_preview];
+    const double *zref = w->zref, *lo = w->lo, *hi = w->hi;
     double e[N_MAX];
     int i, j, empty = 0;
     for (j = 0; j < n; j++) {
-        const double free_zmp = mpc_px_dot(j + 1, T, h, x) + mpc_dist_profile(j + 1, T) * dist;
+        const double free_zmp = mpc_px_dot(j + 1, T, h, x) + mpc_dist_profile(j + 1, T, h, m->i[I_feedback]) * dist;
         e[j] = free_zmp - zref[j];
         w->bl[ms + j] = lo[j] + margin - free_zmp;
         w->bu[ms + j] = hi[j] - margin - free_zmp;
@@ -207,7 +219,30 @@ static int fill_qp(const ModelInstance *m, McWork *w, const double x[3], double 
             w->bl[ms + n + j] = -m->r[R_acc_max] - x[2];
             w->bu[ms + n + j] = m->r[R_acc_max] - x[2];
         }
+    if (w->key.with_capture) { /* lo[N] + margin ≤ ξ_{k+N} (+ the ZMP offset) ≤ hi[N] − margin */
+        const double nt = (double)n * T, iw = sqrt(h); /* 1/ω */
+        double xi = x[0] + nt * x[1] + nt * nt / 2 * x[2] + iw * (x[1] + nt * x[2]);
+        xi += m->i[I_feedback] == FEEDBACK_OBSERVER ? h * dist : (nt * nt / 2 + iw * nt) * dist;
+        w->bl[w->qp.m - 1] = lo[n - 1] + margin - xi;
+        w->bu[w->qp.m - 1] = hi[n - 1] - margin - xi;
+    }
     return empty;
+}
+
+/* Align the three previews with the prediction rows (cart_table_align) into w; −1 on a bad
+ * preview_time. */
+static int align_previews(ModelInstance *m, McData *d, McWork *w, double t, double T) {
+    const double *in[3] = {&m->r[R_zmp_preview], &m->r[R_support_min_preview],
+                           &m->r[R_support_max_preview]};
+    double *out[3] = {w->zref, w->lo, w->hi};
+    int k, lag = cart_table_preview_lag(m, t, T);
+    if (lag < 0) return -1;
+    for (k = 0; k < 3; k++) {
+        cart_table_align(in[k], d->g.horizon, lag, d->lag.first[k], d->lag.have, out[k]);
+        d->lag.first[k] = in[k][0];
+    }
+    d->lag.have = 1;
+    return 0;
 }
 
 /* Solve this step's QP; on success the first jerk is in w->u[0]. */
@@ -257,6 +292,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
     if (!w->ready || memcmp(&w->key, &d->key, sizeof d->key) != 0) {
         if (solver_setup(m, &d->key) != fmi2OK) return fmi2Error;
     }
+    if (align_previews(m, d, w, t, T) != 0) return fmi2Error;
     cart_table_feedback_state(m, &d->fb, d->x, d->s);
     d->status = solve_qp(m, d, w, t);
     if (d->status == QP_STATUS_SOLVED) {
@@ -271,7 +307,7 @@ fmi2Status model_step(ModelInstance *m, double t, double step) {
         d->fallbacks++;
         d->active = 0;
         memset(d->sense, 0, sizeof d->sense);
-        d->jerk = mpc_gains_jerk(&d->g, &m->r[R_zmp_preview], d->s, d->fb.dist);
+        d->jerk = mpc_gains_jerk(&d->g, w->zref, d->s, d->fb.dist);
     }
     cart_table_advance(m, &d->fb, d->x, d->s, T, d->jerk);
     return fmi2OK;
