@@ -446,6 +446,25 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise Terminated
 
 
+def _import_the_extensions() -> None:
+    """Import NumPy and FMPy with Ctrl-C and SIGTERM held until they are in: a
+    KeyboardInterrupt inside a C extension's import comes out as an ImportError (NumPy's
+    "PyCapsule_Import could not import module 'datetime'"), which would be reported as a bug
+    with exit 1. A signal that came meanwhile is then raised as usual."""
+    held: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, _: held.append(signum))
+                for s in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(s) is not signal.SIG_IGN}  # an ignored signal stays so
+    try:
+        import fmpy  # noqa: F401
+        import numpy  # noqa: F401
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if held:
+        raise KeyboardInterrupt if held[0] == signal.SIGINT else Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns its exit status (EXIT_CODES)."""
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
@@ -454,6 +473,8 @@ def main(argv: list[str] | None = None) -> int:
     handled = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if handled else None
     try:
+        if handled:  # first: building the parser imports them too (the trials it lists)
+            _import_the_extensions()
         args = parser().parse_args(argv)
         debug = args.debug
         return args.func(args)
