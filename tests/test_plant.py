@@ -101,7 +101,10 @@ def test_tipping_threshold_by_bisection(edge: str) -> None:
 
 # ---------------------------------------------------------------- 4. rotation about the edge
 def test_rotation_about_toe_follows_rigid_pivot_dynamics() -> None:
-    sim, expected = pivot_run()  # 0.2 s from the moment the sole is on its toe
+    """The mechanism on its toe edge rotates as the rigid-body pivot ODE says, with the legs
+    holding their pose (the hold's relaxation to the upright command switched off: it would
+    add the ankle's torque, which the ODE leaves out)."""
+    sim, expected = pivot_run(NaoParams(hold_relax_time=1e9))  # 0.2 s from the toe tip
     assert np.max(np.abs(expected)) > 0.05  # it does rotate
     assert np.max(np.abs(sim - expected)) < 0.05 * np.max(np.abs(expected))
 
@@ -189,6 +192,33 @@ def test_rocking_decays_with_the_compliant_ankle() -> None:
     assert theta[end + round(2.0 / T):].max() < 1e-3
 
 
+_LIMIT_CYCLE = pytest.mark.xfail(strict=True, reason="not met (issue 25): the AM loop keeps a "
+                                  "8-14 mrad toe-heel rocking at these numerics; it decays "
+                                  "at substeps 5 and hold_iterations 40")
+
+
+@pytest.mark.parametrize(("numerics", "gain"), [
+    ({}, None), ({"substeps": 20}, None), ({"substeps": 40}, None),
+    ({"hold_iterations": 40}, None), ({"hold_iterations": 600}, None),
+    ({}, 0.24), ({"hold_iterations": 40}, 0.24),
+    pytest.param({"substeps": 20}, 0.24, marks=_LIMIT_CYCLE),
+    pytest.param({"substeps": 40}, 0.24, marks=_LIMIT_CYCLE),
+    pytest.param({"hold_iterations": 600}, 0.24, marks=_LIMIT_CYCLE),
+])
+def test_the_hold_forgets_how_it_began(numerics: dict, gain: float | None) -> None:
+    """A servo without memory (issue 25): after a 12 N, 0.1 s push that tips the sole, |θ| is
+    below 1 mrad 3 s after the push at every substep count and solver iteration count, loop
+    off (gain None) or on: the ankle's rest angle and the held offset relax to the command,
+    so no lean that depends on how the hold began is kept."""
+    outs = closed_loop(4.6, NaoParams(**numerics), force=12.0, t_start=1.0, duration=0.1,
+                       am=gain is not None, gain=gain or 0.3)
+    theta = np.abs([o["theta"] for o in outs])
+    end = round(1.1 / T)
+    assert not outs[-1]["fallen"]
+    assert any(o["pivoting"] for o in outs[end - 10:end + 50]) and theta.max() > 0.02
+    assert theta[end + round(3.0 / T) - 1:].max() < 1e-3
+
+
 # ---------------------------------------------------------------- 7. leg limits (issue 12)
 @pytest.fixture(scope="module")
 def strongest_loop_push() -> float:
@@ -210,6 +240,46 @@ def test_leg_limits_hold_under_the_strongest_loop_push(strongest_loop_push: floa
     assert off.max() - off.min() > P.reach_back  # the loop does drive the legs far
     assert rate.max() < 1.02 * P.reach_speed
     assert max(abs(o["ankle_torque"]) for o in upright) <= 2 * P.ankle_max_torque + 1e-9
+
+
+class _AnkleMeter:
+    """After every substep, each ankle joint's |torque| (its impulse / h) against the motor's
+    linear torque-speed curve at the joint speed the substep began with."""
+
+    def __init__(self) -> None:
+        self.worst = 0.0
+        self.w: dict[int, float] = {}
+
+    def update(self, model: NaoSagittal) -> None:
+        h = T / model.params.substeps
+        w0 = model.params.leg_noload_speed * model.params.motor_speed_scale
+        for f in (model.left, model.right):
+            w = self.w.get(id(f))
+            if f.joints and w is not None:
+                limit = model.params.ankle_max_torque * max(0.0, 1.0 - abs(w) / w0)
+                self.worst = max(self.worst, abs(f.joints[-1].impulse) / h / max(limit, 1e-12))
+            self.w[id(f)] = f.body.angular_velocity - model.trunk.angular_velocity
+
+
+@pytest.mark.parametrize("trial", [
+    {"n_steps": 8, "am": True},  # the walk
+    {"force": 19.0, "duration": 0.1, "am": True},  # near the strongest standing loop push
+    {"force": 12.0, "duration": 1.0, "am": True, "n_steps": 16},  # walking, falls
+])
+def test_ankle_torque_stays_within_the_motor(trial: dict) -> None:
+    """Spring and damping together, landings included, the ankle torque never exceeds the
+    motor's torque at the joint's speed (issue 25): ankle_torque_peak <= 1.01 every step, and
+    the joints' own impulses agree; the limit does bind somewhere in the pushed trials."""
+    meter = _AnkleMeter()
+
+    def attach(k: int, model: NaoSagittal) -> None:
+        model.on_substep = meter.update
+
+    outs = closed_loop(9.0, hook=attach, **trial)
+    peak = max(o["ankle_torque_peak"] for o in outs)
+    assert peak <= 1.01 and meter.worst <= 1.01
+    if "force" in trial:
+        assert peak > 0.5
 
 
 def test_ankle_torque_is_the_moment_of_the_ground_reaction() -> None:

@@ -112,7 +112,7 @@ class _Foot:
         self.loaded = False  # stance foot that has touched down
         self.holding = False  # the leg holds the trunk (the sole pivots)
         self.off_x = self.off_z = 0.0  # held CoM offset from the ankle, foot frame, at rest (m)
-        self.off0 = self.dx0 = 0.0  # off_x and com_x_cmd - foot x when the hold began (m)
+        self.mem = 0.0  # held offset less the commanded one, decaying to 0 (m)
         self.rest = 0.0  # ankle rest angle, trunk angle - foot angle (rad, pymunk sense)
         self.tq = 0.0  # torque (N m, pymunk sense) the leg applied to the foot last substep
         self.pd_tq = 0.0  # the same from the stance PD when it last acted

@@ -54,6 +54,9 @@ OUTPUTS: dict[str, tuple[str, str]] = {  # the keys of NaoSagittal.outputs()
     "pivoting": ("", "A stance sole is on an edge (heel or toe)"),
     "ankle_torque": ("N.m", "Ankle pitch torque on the stance feet, summed, mean over the last "
                             "step; positive pitching the feet toward +x"),
+    "ankle_torque_peak": ("", "Largest abs(ankle torque) / the motor's torque at the joint's "
+                              "speed over the last step's substeps and both feet (1: at the "
+                              "limit)"),
     "com_x_servo": ("m", "Trunk CoM x in the frame of com_x_cmd: com_x less the mean offset "
                          "of the stance ankles from their commanded x (the stance servo's "
                          "frame; wire it to a CoM generator's com_x_meas)"),
@@ -96,6 +99,11 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "ankle_damping": ("N.m.s/rad", "Ankle pitch damping while a sole pivots"),
     "rigid_hold": ("", "1: rigid ankle while a sole pivots (the former model), 0: compliant"),
     "cop_margin": ("m", "stance_mode cop: the CoP stays this far inside the soles"),
+    "hold_relax_time": ("s", "Time constant with which the legs' hold relaxes to the "
+                             "commanded pose (ankle rest angle, held CoM offset)"),
+    "leg_noload_speed": ("rad/s", "No-load speed of each leg pitch joint (motor through its "
+                                  "gear)"),
+    "motor_speed_scale": ("", "Scale on every motor no-load speed (1 = datasheet)"),
 }
 
 INTEGER_NAMES = {"stance", "contact", "substeps", "solver_iterations", "hold_iterations",

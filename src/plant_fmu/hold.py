@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from .bodies import _Foot
-from .servo import _clamp
+from .servo import _clamp, _get_impulse, _set_max_force
 
 
 class Hold:
@@ -22,28 +22,44 @@ class Hold:
     def _stance_hold(self, carriers: list, x_cmd: float, v_cmd: float, h: float,
                      ts: tuple[float, ...]) -> None:
         """A sole pivots: each stance leg holds the trunk at its ankle (PivotJoint), the CoM
-        offset in the foot frame following changes of x_cmd within the leg limits; the
-        ankle is a torque-limited damped spring (or, rigid_hold, a rigid gear)."""
+        offset in the foot frame following x_cmd within the leg limits; the ankle is a
+        damped spring (or, rigid_hold, a rigid gear) whose whole torque, spring and damping,
+        the motor's torque-speed curve bounds. The spring's rest angle and the held offset
+        relax to the command (time constant hold_relax_time), so the hold forgets how it began."""
         p = self.params
         vmax = p.reach_speed
-        ta = ts[2]
+        ta, tw = ts[2], ts[5]
+        relax = self._relax
+        wh = self._w0 * h  # the most a joint turns in a substep (rad)
         for f, fx, sb, _ in carriers:
             fa = sb[2]
             if not f.holding:
                 self._hold(f, x_cmd - fx, ts, sb)
             delta = ta - fa  # ankle angle (pymunk sense), trunk - foot
+            f.mem *= relax
+            f.off_z += (p.com_height - f.off_z) * (1.0 - relax)
             if not p.rigid_hold:
-                # Torque limit: the ankle gives way (its rest angle slips) beyond it.
+                # The rest angle relaxes to what the servo commands, the trunk upright over
+                # the present sole (trunk angle 0: rest = -foot angle), at most at the
+                # no-load speed...
+                f.rest -= _clamp((f.rest + fa) * (1.0 - relax), -wh, wh)
+                # ...and gives way (slips) where the spring torque would exceed the stall
+                # torque, at the angle the spring will see (pymunk moves the bodies first).
                 k = p.ankle_stiffness
                 tmax = p.ankle_max_torque
-                if k * abs(delta - f.rest) > tmax:
-                    f.rest = delta - math.copysign(tmax / k, delta - f.rest)
-                    f.spring.rest_angle = f.rest
-            # Commanded offset at rest: follow changes of x_cmd, within the reach of the
-            # foot-frame offset (the ankle's deflection from rest included), at reach_speed.
+                e = delta + h * (tw - sb[5]) - f.rest
+                if k * abs(e) > tmax:
+                    f.rest += e - math.copysign(tmax / k, e)
+                f.spring.rest_angle = f.rest
+            # Spring plus damping (or the gear) within the motor's torque at this joint speed.
+            _set_max_force(f.joints[-1]._constraint, self._torque_limit(sb[5] - tw))
+            # Commanded offset at rest: x_cmd relative to the foot's commanded x, plus what
+            # was held when the hold began less the command then (relaxing to 0), within the
+            # reach of the foot-frame offset (the ankle's deflection from rest included), at
+            # reach_speed.
             phi = delta - f.rest
             cp, sp = math.cos(phi), math.sin(phi)
-            x_des = f.off0 + (x_cmd - fx) - f.dx0
+            x_des = (x_cmd - fx) + f.mem
             lo = (-p.reach_back + f.off_z * sp) / cp
             hi = (p.reach_front + f.off_z * sp) / cp
             dx = _clamp(_clamp(x_des, lo, hi) - f.off_x, -vmax * h, vmax * h)
@@ -76,8 +92,7 @@ class Hold:
         c, s = math.cos(f.rest), math.sin(f.rest)
         f.off_x = -(c * ax - s * az)
         f.off_z = -(s * ax + c * az)
-        f.off0 = f.off_x
-        f.dx0 = dx_cmd
+        f.mem = f.off_x - dx_cmd
         f.pivot.anchor_a = (ax, az)
         f.attach(self.space, joints)
         f.holding = True
@@ -99,10 +114,16 @@ class Hold:
         if p.hold_iterations != self._iterations:
             self.space.iterations = self._iterations = p.hold_iterations
 
-    def _leg_torque(self, foot: _Foot, h: float) -> float:
-        """Ankle torque (N m, positive pitching the foot toward +x) the leg applied to a stance
-        foot over the last substep."""
+    def _leg_torque(self, foot: _Foot, h: float, w: float) -> float:
+        """Ankle torque (N m, positive pitching the foot toward +x) the leg applied to a foot
+        over the last substep; w: the joint speed (rad/s) at its start. Keeps the largest
+        |torque| / the motor's torque at w in self._torque_peak."""
         if foot.joints:
-            j = foot.joints[-1]  # the ankle: spring or gear
-            return -j.impulse / h
-        return -foot.tq
+            tq = -_get_impulse(foot.joints[-1]._constraint) / h  # the ankle: spring or gear
+        else:
+            tq = -foot.tq
+        lim = self._torque_limit(w)
+        ratio = abs(tq) / lim if lim > 0.0 else (0.0 if tq == 0.0 else math.inf)
+        if ratio > self._torque_peak:
+            self._torque_peak = ratio
+        return tq

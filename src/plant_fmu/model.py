@@ -119,6 +119,10 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
             2.0 * z * p.pitch_inertia * w * p.stance_rot_freq
         self._sw_k, self._sw_d = (w * p.swing_freq) ** 2, 2.0 * z * w * p.swing_freq
         self._hold_rate = p.hold_gain
+        self._w0 = p.leg_noload_speed * p.motor_speed_scale  # rad/s, a joint's no-load speed
+        self._inv_w0 = 1.0 / self._w0
+        self._relax = 1.0  # exp(-h / hold_relax_time) for the substep h in use
+        self._torque_peak = 0.0  # largest ankle |torque| / motor torque over the step
         self._foot_weight = p.foot_mass * p.gravity  # N
         self._foot_moment = self.left.body.moment  # kg m^2, each foot's pitch inertia
         self.holding = False  # a stance sole pivots: the legs hold the trunk
@@ -189,6 +193,8 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         push = inputs.push_force
         m_t, i_t, m_f, i_f = self.m_trunk, p.pitch_inertia, p.foot_mass, self._foot_moment
         push_h = push * h  # the push's impulse over a substep (N s)
+        self._relax = math.exp(-h / p.hold_relax_time)
+        self._torque_peak = 0.0
         sum_jz = 0.0
         sum_m = 0.0
         sum_tq = 0.0
@@ -214,15 +220,19 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
             sum_m += mj
             if jz > IMPULSE_EPS:
                 self._sub_cop = mj / jz
+            # each ankle's torque, and its ratio to the motor's at the joint speed the servo
+            # saw (the substep's start)
+            tq_l = self._leg_torque(left, h, st[1][5] - st[0][5])
+            tq_r = self._leg_torque(right, h, st[2][5] - st[0][5])
             st = new
             if ls or k >= last:
                 self._sense_foot(left, new[1], ls)
             if rs or k >= last:
                 self._sense_foot(right, new[2], rs)
             if ls:
-                sum_tq += self._leg_torque(left, h)
+                sum_tq += tq_l
             if rs:
-                sum_tq += self._leg_torque(right, h)
+                sum_tq += tq_r
             if self.on_substep is not None:
                 self.on_substep(self)
         self.time += dt

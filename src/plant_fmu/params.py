@@ -65,6 +65,13 @@ PD_MARGIN = 0.005
 IMPULSE_EPS = 1e-9
 """Normal impulse (N s) above which a corner counts as touching."""
 
+HOLD_RELAX_TIME = 0.1
+"""Default of hold_relax_time: the time constant (s) with which, while the legs hold the
+trunk, the ankle spring's rest angle and the held CoM offset relax to what the servo commands
+(rest angle: the trunk upright, pitch 0, over the present sole; offset: com_x_cmd − the foot's
+commanded x, at com_height), the rest angle at most at the joints' no-load speed: nothing
+about how the hold began persists."""
+
 
 MAX_COUNTS = {"substeps": 1000, "solver_iterations": 10000, "hold_iterations": 10000}
 """Upper bounds of the work parameters: beyond them one 10 ms step takes seconds (a host
@@ -111,6 +118,9 @@ class NaoParams:
     ankle_damping: float = 8.0  # N m s/rad, ankle damping while a sole pivots
     rigid_hold: int = 0  # 1: rigid ankle while a sole pivots (the former model)
     cop_margin: float = 0.005  # m, stance_mode cop: the CoP stays this far inside the soles
+    hold_relax_time: float = HOLD_RELAX_TIME  # s, the hold relaxes to the command so fast
+    leg_noload_speed: float = 6.40  # rad/s, no-load speed of a leg pitch joint (NAO datasheet)
+    motor_speed_scale: float = 1.0  # 1, scales every no-load speed (1 = datasheet)
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad parameter."""
@@ -155,6 +165,9 @@ class NaoParams:
             ("ankle_stiffness", self.ankle_stiffness > 0, "must be > 0"),
             ("ankle_damping", self.ankle_damping >= 0, "must be >= 0"),
             ("rigid_hold", self.rigid_hold in (0, 1), "must be 0 or 1"),
+            ("hold_relax_time", self.hold_relax_time > 0, "must be > 0"),
+            ("leg_noload_speed", self.leg_noload_speed > 0, "must be > 0"),
+            ("motor_speed_scale", self.motor_speed_scale > 0, "must be > 0"),
             ("cop_margin", 0 <= self.cop_margin < 0.5 * (self.toe_x - self.heel_x),
              "must be >= 0 and < half the sole length"),
         ]

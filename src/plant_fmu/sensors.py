@@ -127,6 +127,7 @@ class Sensors:
             "trunk_offset_x": sum(offsets) / len(offsets) if offsets else 0.0,
             "pivoting": pivoting,
             "ankle_torque": self._ankle_torque,
+            "ankle_torque_peak": self._torque_peak,
             # The CoM in the frame the stance PD aims in (_pd_qx): com_x less the mean
             # offset of the stance ankles from their commanded x.
             "com_x_servo": t[0] - (sum(slips) / len(slips) if slips else 0.0),

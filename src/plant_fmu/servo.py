@@ -9,8 +9,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from pymunk._chipmunk import lib as _lib
+
 from .bodies import _apply_at, _Foot, _get_torque, _set_torque
 from .params import COP, PD_MARGIN, PlantInputs
+
+_set_max_force, _get_impulse = _lib.cpConstraintSetMaxForce, _lib.cpConstraintGetImpulse
 
 
 def _clamp(v: float, lo: float, hi: float) -> float:
@@ -37,6 +41,8 @@ class Servo:
         left, right = self.left, self.right
         left.tq = right.tq = 0.0
         if self.frozen:
+            for f, fs in ((left, st[1]), (right, st[2])):  # the frozen ankles' motors
+                _set_max_force(f.gear._constraint, self._torque_limit(fs[5] - st[0][5]))
             return
         p = self.params
         x_cmd = u.com_x_cmd + u.com_vx_cmd * tau + 0.5 * u.com_ax_cmd * tau * tau
@@ -179,13 +185,13 @@ class Servo:
         for c, w in shares:
             ax, az = c[2][0], c[2][1]
             rest -= w * ((ax - tx) * fzs - (az - tz) * fxs)
-        tmax = p.ankle_max_torque
         total = 0.0
         for c, w in shares:
             if w == 0.0:
                 continue
             point = (c[2][0], c[2][1])
             fw = (w * fxs, w * fzs)
+            tmax = self._torque_limit(c[2][5] - ts[5])
             tau = _clamp(w * rest, -tmax, tmax)
             total += tau
             _apply_at(th, fw, point)
@@ -219,13 +225,21 @@ class Servo:
         fxs = m * (k * (fx - px) + d * (vx - bvx))
         fzs = m * (p.gravity + k * (fz - pz) + d * (vz - bvz))
         tq = self._foot_moment * (k * (ts[2] - fa) + d * (ts[5] - bw))
-        fxs, fzs, tq = self._limit(fxs, fzs, tq, p.swing_max_force, p.swing_max_torque)
+        fxs, fzs, tq = self._limit(fxs, fzs, tq, p.swing_max_force,
+                                   min(p.swing_max_torque, self._torque_limit(bw - ts[5])))
         point = (px, pz)
         _apply_at(fh, (fxs, fzs), point)
         _apply_at(th, (-fxs, -fzs), point)
         _set_torque(fh, _get_torque(fh) + tq)
         _set_torque(th, _get_torque(th) - tq)
         foot.tq = tq
+
+    def _torque_limit(self, w: float) -> float:
+        """The largest ankle torque (N m) the motor gives at joint speed w (rad/s), in either
+        direction: its linear torque-speed curve, the stall torque ankle_max_torque at rest
+        and 0 at the no-load speed (taken for braking too, which a DC motor could exceed)."""
+        r = 1.0 - abs(w) * self._inv_w0
+        return self.params.ankle_max_torque * r if r > 0.0 else 0.0
 
     @staticmethod
     def _limit(fx: float, fz: float, tq: float, fmax: float,
