@@ -317,6 +317,36 @@ def test_a_fall_lands_the_trunk_on_the_ground(push: float) -> None:
     assert o["com_z"] < 0.1
 
 
+@pytest.mark.parametrize("trial", [
+    {"force": 30.0, "duration": 0.5, "am": False},
+    pytest.param({"force": 12.0, "duration": 1.0, "am": True, "n_steps": 16},
+                 marks=[pytest.mark.slow,
+                        pytest.mark.xfail(strict=True, reason="not met (issue 25): the frozen "
+                                          "legs prop the trunk on the feet's toes, 1.994 rad")]),
+])
+def test_a_fall_ends_on_the_ground_or_a_joint_stop(trial: dict) -> None:
+    """NAO's ankle pitch range holds in every substep (AnklePitch from the bodies' angles and
+    the standing posture's, by the 2-link leg), and the fall ends with |θ| <= π/2 + 0.2."""
+    from plant_fmu.legs import leg_angles
+    from plant_fmu.model import FOOT_HEIGHT
+
+    ankle0 = leg_angles(0.0, H - P.com_above_hip - FOOT_HEIGHT)[0]
+    assert ankle0 == pytest.approx(-math.radians(39.5), abs=0.01)  # NAO's walking crouch
+    worst = [0.0]
+
+    def attach(k: int, model: NaoSagittal) -> None:
+        def check(m: NaoSagittal) -> None:
+            for f in (m.left, m.right):
+                q = ankle0 + m.trunk.angle - f.body.angle  # NAO AnklePitch
+                worst[0] = max(worst[0], q - P.ankle_pitch_max, P.ankle_pitch_min - q)
+        model.on_substep = check
+
+    outs = closed_loop(7.0, hook=attach, stop_after_fall=False, t_start=1.0, **trial)
+    assert outs[-1]["fallen"]
+    assert worst[0] < 0.01  # rad, the stop's give
+    assert max(abs(o["theta"]) for o in outs) <= math.pi / 2 + 0.2
+
+
 # ---------------------------------------------------------------- 9. contacts (issue 12)
 @pytest.mark.parametrize("trial", [
     {"n_steps": 8, "am": False},  # the walk (Fig. 5)
@@ -399,7 +429,10 @@ def test_after_a_fall_it_keeps_stepping_and_reports_it() -> None:
                                  {"reach_speed": -1.0}, {"ankle_stiffness": -10.0},
                                  {"ankle_damping": -1.0}, {"ankle_max_torque": -1.0},
                                  {"stance_mode": 2}, {"rigid_hold": 3},
-                                 {"cop_margin": 0.05}])
+                                 {"cop_margin": 0.05}, {"leg_noload_speed": 0.0},
+                                 {"motor_speed_scale": -1.0}, {"hold_relax_time": 0.0},
+                                 {"ankle_pitch_min": 1.0}, {"com_height": 0.40},
+                                 {"com_above_hip": -0.01}])
 def test_bad_parameters_name_the_variable(bad: dict) -> None:
     with pytest.raises(ValueError, match=next(iter(bad))):
         NaoSagittal(NaoParams(**bad))
@@ -530,7 +563,8 @@ def test_two_fmu_instances_do_not_interfere(fmu: tuple) -> None:
 @pytest.mark.parametrize("bad", [{"mass": -1.0}, {"com_height": 0.0}, {"heel_x": 0.04},
                                  {"substeps": 0}, {"reach_back": -0.1}, {"ankle_stiffness": -1.0},
                                  {"ankle_max_torque": -2.0}, {"stance_mode": 5},
-                                 {"substeps": 1001}])
+                                 {"substeps": 1001}, {"leg_noload_speed": -1.0},
+                                 {"ankle_pitch_min": 1.0}, {"com_height": 0.40}])
 def test_fmu_bad_parameter_fails_with_its_name(fmu: tuple, bad: dict) -> None:
     from fmpy.fmi1 import FMICallException
 

@@ -15,6 +15,7 @@ import pymunk.batch
 from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _lib
 
+from .legs import leg_angles
 from .params import (
     CONTACT_SLOP,
     CORNER_RADIUS,
@@ -63,6 +64,21 @@ class _BodyReader:
         _lib.cpSpaceEachBody(space, self._each, self._data)
         return _ffi.unpack(self._floats.arr, self._floats.num)
 
+def standing_posture(p: NaoParams) -> tuple[float, float, float]:
+    """NAO's (AnklePitch, KneePitch, HipPitch) (rad) standing upright, the CoM com_height over
+    the soles and the hips com_above_hip below it, right above the ankles; ValueError naming
+    com_height where the leg cannot take that posture or a joint leaves its range."""
+    dz = p.com_height - p.com_above_hip - FOOT_HEIGHT
+    try:
+        q = leg_angles(0.0, dz)
+    except ValueError as exc:
+        raise ValueError(f"parameter com_height {p.com_height!r}: {exc}") from None
+    if not p.ankle_pitch_min <= q[0] <= p.ankle_pitch_max:
+        raise ValueError(f"parameter com_height {p.com_height!r}: standing, the ankle pitch "
+                         f"{q[0]:.3f} rad is outside [ankle_pitch_min, ankle_pitch_max]")
+    return q
+
+
 def trunk_box(com_height: float) -> tuple[float, float, float]:
     """The trunk's collision box in the trunk frame (m, relative to the trunk CoM standing
     com_height above the soles): (half depth, bottom, top), from the ankles to the head."""
@@ -75,7 +91,7 @@ class _Foot:
     """One sole: its body, corner shapes, the leg's joints while it pivots, and bookkeeping."""
 
     def __init__(self, space: pymunk.Space, trunk: pymunk.Body, p: NaoParams, x0: float,
-                 group: int) -> None:
+                 group: int, ankle0: float) -> None:
         t = SOLE_THICKNESS
         length = p.toe_x - p.heel_x
         cx = 0.5 * (p.heel_x + p.toe_x)
@@ -106,6 +122,13 @@ class _Foot:
             j.error_bias = bias
         self.pivot.max_force = p.stance_max_force
         self.gear.max_force = p.ankle_max_torque
+        # The ankle's joint stops (always in the space): NAO's AnklePitch = ankle0 + trunk
+        # angle - foot angle (pymunk sense) within [ankle_pitch_min, ankle_pitch_max];
+        # chipmunk's limit is on foot angle - trunk angle.
+        self.stop = pymunk.RotaryLimitJoint(trunk, self.body, ankle0 - p.ankle_pitch_max,
+                                            ankle0 - p.ankle_pitch_min)
+        self.stop.collide_bodies = False
+        space.add(self.stop)
         self.joints: tuple = ()  # the joints now in the space
         self.heel_x = p.heel_x
         self.toe_x = p.toe_x
@@ -164,8 +187,9 @@ class Bodies:
         hull.elasticity = 0.0
         hull.filter = pymunk.ShapeFilter(group=1)
         space.add(self.trunk, hull)
-        self.left = _Foot(space, self.trunk, p, p.left_foot_x0, 1)
-        self.right = _Foot(space, self.trunk, p, p.right_foot_x0, 1)
+        self.ankle0 = standing_posture(p)[0]
+        self.left = _Foot(space, self.trunk, p, p.left_foot_x0, 1, self.ankle0)
+        self.right = _Foot(space, self.trunk, p, p.right_foot_x0, 1, self.ankle0)
         stance0 = p.initial_stance
         self.left.loaded = stance0 in (DOUBLE, LEFT)
         self.right.loaded = stance0 in (DOUBLE, RIGHT)

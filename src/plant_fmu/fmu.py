@@ -99,6 +99,10 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "ankle_damping": ("N.m.s/rad", "Ankle pitch damping while a sole pivots"),
     "rigid_hold": ("", "1: rigid ankle while a sole pivots (the former model), 0: compliant"),
     "cop_margin": ("m", "stance_mode cop: the CoP stays this far inside the soles"),
+    "com_above_hip": ("m", "Trunk CoM height above the hip pitch axes"),
+    "ankle_pitch_min": ("rad", "Ankle pitch range, lower end (NAO AnklePitch convention: "
+                               "positive toe down relative to the tibia)"),
+    "ankle_pitch_max": ("rad", "Ankle pitch range, upper end (NAO AnklePitch convention)"),
     "hold_relax_time": ("s", "Time constant with which the legs' hold relaxes to the "
                              "commanded pose (ankle rest angle, held CoM offset)"),
     "leg_noload_speed": ("rad/s", "No-load speed of each leg pitch joint (motor through its "

@@ -118,6 +118,9 @@ class NaoParams:
     ankle_damping: float = 8.0  # N m s/rad, ankle damping while a sole pivots
     rigid_hold: int = 0  # 1: rigid ankle while a sole pivots (the former model)
     cop_margin: float = 0.005  # m, stance_mode cop: the CoP stays this far inside the soles
+    com_above_hip: float = 0.06  # m, trunk CoM above the hip pitch axes
+    ankle_pitch_min: float = -1.189442  # rad, NAO AnklePitch range (-68.15 deg)
+    ankle_pitch_max: float = 0.922581  # rad, (52.86 deg)
     hold_relax_time: float = HOLD_RELAX_TIME  # s, the hold relaxes to the command so fast
     leg_noload_speed: float = 6.40  # rad/s, no-load speed of a leg pitch joint (NAO datasheet)
     motor_speed_scale: float = 1.0  # 1, scales every no-load speed (1 = datasheet)
@@ -165,6 +168,9 @@ class NaoParams:
             ("ankle_stiffness", self.ankle_stiffness > 0, "must be > 0"),
             ("ankle_damping", self.ankle_damping >= 0, "must be >= 0"),
             ("rigid_hold", self.rigid_hold in (0, 1), "must be 0 or 1"),
+            ("com_above_hip", self.com_above_hip >= 0, "must be >= 0"),
+            ("ankle_pitch_min", self.ankle_pitch_min < self.ankle_pitch_max,
+             "must be < ankle_pitch_max"),
             ("hold_relax_time", self.hold_relax_time > 0, "must be > 0"),
             ("leg_noload_speed", self.leg_noload_speed > 0, "must be > 0"),
             ("motor_speed_scale", self.motor_speed_scale > 0, "must be > 0"),
