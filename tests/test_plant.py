@@ -368,6 +368,16 @@ def test_sole_corners_do_not_slip_below_the_friction_cone(trial: dict) -> None:
     assert meter.worst < 5e-4
 
 
+def test_unpushed_walk_neither_sinks_nor_skates() -> None:
+    """The walk: stance_slip (a touching corner's shift since touchdown) and penetration (the
+    deepest corner) stay below 0.5 mm (issue 25), and penetration does see the landings
+    (deeper than the 10 µm slop)."""
+    outs = closed_loop(9.0, n_steps=8, am=False)
+    assert not outs[-1]["fallen"]
+    assert max(o["stance_slip"] for o in outs) < 5e-4
+    assert 1e-5 < max(o["penetration"] for o in outs) < 5e-4
+
+
 # ---------------------------------------------------------------- 10. numerics (issue 12)
 def test_step_push_threshold_is_converged() -> None:
     """The step push (held from t = 0.5 s) that fells the robot, to 0.2 %, agrees within 2 %

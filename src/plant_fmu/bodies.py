@@ -144,6 +144,9 @@ class _Foot:
         self.flat = True
         self.touch = True
         self.heel_touch = self.toe_touch = True
+        self.slip = 0.0  # largest |dx| of a corner since the sole touched down (m)
+        self.heel_down: float | None = None  # x of each corner where it touched down (m)
+        self.toe_down: float | None = None
         self.prev_target = (x0, 0.0)  # last communication step's swing target (m)
 
     def attach(self, space: pymunk.Space, joints: tuple) -> None:

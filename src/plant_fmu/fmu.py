@@ -57,6 +57,10 @@ OUTPUTS: dict[str, tuple[str, str]] = {  # the keys of NaoSagittal.outputs()
     "ankle_torque_peak": ("", "Largest abs(ankle torque) / the motor's torque at the joint's "
                               "speed over the last step's substeps and both feet (1: at the "
                               "limit)"),
+    "stance_slip": ("m", "Largest abs(x shift) of a stance sole's touching corner since it "
+                         "touched down (the stance feet, at the step's end)"),
+    "penetration": ("m", "Deepest sole corner below the ground over the last step's substeps "
+                         "(stance feet every substep, a swing foot at the step's end)"),
     "com_x_servo": ("m", "Trunk CoM x in the frame of com_x_cmd: com_x less the mean offset "
                          "of the stance ankles from their commanded x (the stance servo's "
                          "frame; wire it to a CoM generator's com_x_meas)"),

@@ -123,6 +123,7 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         self._inv_w0 = 1.0 / self._w0
         self._relax = 1.0  # exp(-h / hold_relax_time) for the substep h in use
         self._torque_peak = 0.0  # largest ankle |torque| / motor torque over the step
+        self._penetration = 0.0  # deepest sole corner below the ground over the step (m)
         self._foot_weight = p.foot_mass * p.gravity  # N
         self._foot_moment = self.left.body.moment  # kg m^2, each foot's pitch inertia
         self.holding = False  # a stance sole pivots: the legs hold the trunk
@@ -178,8 +179,10 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         self._foot_targets = (inputs.left_foot_x, inputs.right_foot_x)
         if not ls:
             self.left.loaded = False
+            self.left.slip = 0.0  # a new stance starts at its touchdown
         if not rs:
             self.right.loaded = False
+            self.right.slip = 0.0
         # Swing-target velocity feed-forward from the last two commands.
         for foot, fx, fz in ((self.left, inputs.left_foot_x, inputs.left_foot_z),
                              (self.right, inputs.right_foot_x, inputs.right_foot_z)):
@@ -194,7 +197,7 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         m_t, i_t, m_f, i_f = self.m_trunk, p.pitch_inertia, p.foot_mass, self._foot_moment
         push_h = push * h  # the push's impulse over a substep (N s)
         self._relax = math.exp(-h / p.hold_relax_time)
-        self._torque_peak = 0.0
+        self._torque_peak = self._penetration = 0.0
         sum_jz = 0.0
         sum_m = 0.0
         sum_tq = 0.0

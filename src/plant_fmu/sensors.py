@@ -54,6 +54,30 @@ class Sensors:
         foot.heel_touch = heel = zh < TOUCH_GAP
         foot.toe_touch = toe = zt < TOUCH_GAP
         foot.touch = touch = heel or toe
+        depth = -(zh if zh < zt else zt)
+        if depth > self._penetration:
+            self._penetration = depth
+        if is_stance:
+            # Each touching corner's x against where it touched down (the circle's rolling,
+            # r times the sole's turn, is left in: at most 0.5 mm x 0.1 rad = 50 µm).
+            hx = fs[0] + ca * foot.heel_x - sa * _R
+            tx = fs[0] + ca * foot.toe_x - sa * _R
+            if heel:
+                if foot.heel_down is None:
+                    foot.heel_down = hx
+                slip = abs(hx - foot.heel_down)
+                if slip > foot.slip:
+                    foot.slip = slip
+            else:
+                foot.heel_down = None
+            if toe:
+                if foot.toe_down is None:
+                    foot.toe_down = tx
+                slip = abs(tx - foot.toe_down)
+                if slip > foot.slip:
+                    foot.slip = slip
+            else:
+                foot.toe_down = None
         if self.holding:
             self._corner_impulses(foot)
         if is_stance and touch:
@@ -128,6 +152,8 @@ class Sensors:
             "pivoting": pivoting,
             "ankle_torque": self._ankle_torque,
             "ankle_torque_peak": self._torque_peak,
+            "stance_slip": max(self.left.slip if ls else 0.0, self.right.slip if rs else 0.0),
+            "penetration": self._penetration,
             # The CoM in the frame the stance PD aims in (_pd_qx): com_x less the mean
             # offset of the stance ankles from their commanded x.
             "com_x_servo": t[0] - (sum(slips) / len(slips) if slips else 0.0),
