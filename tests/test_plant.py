@@ -492,7 +492,7 @@ def test_fmu_validates_and_is_described(fmu: tuple) -> None:
     assert units["theta"] == "rad" and units["push_force"] == "N" and units["com_x"] == "m"
     assert {u.name for u in md.unitDefinitions} >= {"m", "m/s", "m/s2", "rad", "N", "kg"}
     outputs = [v for v in md.modelVariables if v.causality == "output"]
-    assert len(md.outputs) == len(outputs) == 20
+    assert len(md.outputs) == len(outputs) == 23  # issue 25: +3
     types = {v.name: v.type for v in md.modelVariables}
     assert types["fallen"] == types["pivoting"] == "Boolean"
     assert types["stance_mode"] in ("Integer", "Enumeration")
