@@ -24,6 +24,7 @@ from .params import (
     LEFT,
     RIGHT,
     SOLE_THICKNESS,
+    STOP_MARGIN,
     TRUNK_DEPTH,
     TRUNK_HEIGHT,
     NaoParams,
@@ -128,7 +129,11 @@ class _Foot:
         self.stop = pymunk.RotaryLimitJoint(trunk, self.body, ankle0 - p.ankle_pitch_max,
                                             ankle0 - p.ankle_pitch_min)
         self.stop.collide_bodies = False
-        space.add(self.stop)
+        # It is in the space only while the ankle is within STOP_MARGIN of an end (the
+        # servos' _check_stops): away from the ends it would cost solver time for nothing.
+        self.stop_on = False
+        self.stop_lo = p.ankle_pitch_min + STOP_MARGIN - ankle0  # trunk - foot angle (rad)
+        self.stop_hi = p.ankle_pitch_max - STOP_MARGIN - ankle0
         self.joints: tuple = ()  # the joints now in the space
         self.heel_x = p.heel_x
         self.toe_x = p.toe_x

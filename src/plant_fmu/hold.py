@@ -39,15 +39,17 @@ class Hold:
             f.mem *= relax
             f.off_z += (p.com_height - f.off_z) * (1.0 - relax)
             if not p.rigid_hold:
-                # The rest angle relaxes to what the servo commands, the trunk upright over
-                # the present sole (trunk angle 0: rest = -foot angle), at most at the
-                # no-load speed...
-                f.rest -= _clamp((f.rest + fa) * (1.0 - relax), -wh, wh)
-                # ...and gives way (slips) where the spring torque would exceed the stall
-                # torque, at the angle the spring will see (pymunk moves the bodies first).
+                # The ankle's set point moves so that the ankle angle, at the angle the spring
+                # will see (pymunk moves the bodies first), relaxes to what the joint servos
+                # command, the trunk aligned with the sole (0: the flat-sole PD's pitch in
+                # joint space) - integral action, as a stiff position servo holds its angle
+                # whatever the load - at most at the no-load speed; it gives way (slips)
+                # where the spring torque would exceed the stall torque.
                 k = p.ankle_stiffness
                 tmax = p.ankle_max_torque
-                e = delta + h * (tw - sb[5]) - f.rest
+                d_next = delta + h * (tw - sb[5])
+                f.rest -= _clamp(d_next * (1.0 - relax), -wh, wh)
+                e = d_next - f.rest
                 if k * abs(e) > tmax:
                     f.rest += e - math.copysign(tmax / k, e)
                 f.spring.rest_angle = f.rest

@@ -67,10 +67,15 @@ IMPULSE_EPS = 1e-9
 
 HOLD_RELAX_TIME = 0.1
 """Default of hold_relax_time: the time constant (s) with which, while the legs hold the
-trunk, the ankle spring's rest angle and the held CoM offset relax to what the servo commands
-(rest angle: the trunk upright, pitch 0, over the present sole; offset: com_x_cmd − the foot's
-commanded x, at com_height), the rest angle at most at the joints' no-load speed: nothing
-about how the hold began persists."""
+trunk, the ankle angle relaxes to what the joint servos command (0: the trunk aligned with the
+sole, the flat-sole PD's pitch in joint space; the spring's set point moves, an integral
+action, at most at the joints' no-load speed) and the held CoM offset to com_x_cmd − the
+foot's commanded x, at com_height: nothing about how the hold began persists."""
+
+
+STOP_MARGIN = 0.05
+"""An ankle's joint stop is in the pymunk space while its AnklePitch is within this (rad) of
+an end of its range: more than a joint turns in a substep (25 rad/s x 2 ms)."""
 
 
 MAX_COUNTS = {"substeps": 1000, "solver_iterations": 10000, "hold_iterations": 10000}

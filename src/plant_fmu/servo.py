@@ -40,6 +40,16 @@ class Servo:
         """Apply the leg servos for the substep of h (s) starting tau (s) into the step."""
         left, right = self.left, self.right
         left.tq = right.tq = 0.0
+        ta = st[0][2]
+        for f, fs in ((left, st[1]), (right, st[2])):
+            d = ta - fs[2]
+            near = d < f.stop_lo or d > f.stop_hi
+            if near != f.stop_on:
+                f.stop_on = near
+                if near:
+                    self.space.add(f.stop)
+                else:
+                    self.space.remove(f.stop)
         if self.frozen:
             for f, fs in ((left, st[1]), (right, st[2])):  # the frozen ankles' motors
                 _set_max_force(f.gear._constraint, self._torque_limit(fs[5] - st[0][5]))
