@@ -618,3 +618,27 @@ def test_fmu_non_finite_input_is_refused_with_its_name(fmu: tuple) -> None:
     assert s.get("com_x", "theta", "push_force") == before  # nothing was stored
     s.step()  # and the instance still works
     s.free()
+
+
+def test_nao_v6_set_is_consistent() -> None:
+    """ssp/parameters/nao_v6.ssv (issue 25): the plant takes its posture (the walking crouch,
+    AnklePitch -39.5 deg), the gait's sole bounds are the plant's, and the generators'
+    com_height is the plant's whole-body CoM height (trunk and feet bodies) within 5 mm."""
+    import xml.etree.ElementTree as ET
+
+    from tests.plant_helpers import ROOT
+
+    ns = {"ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    root = ET.parse(ROOT / "ssp" / "parameters" / "nao_v6.ssv").getroot()
+    values = {p.get("name"): float(p.find("ssv:Real", ns).get("value"))
+              for p in root.iterfind(".//ssv:Parameter", ns)}
+    plant = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("plant.")}
+    model = NaoSagittal(NaoParams(**plant))
+    assert math.degrees(model.ankle0) == pytest.approx(-39.5, abs=0.1)
+    assert (values["gait.heel_x"], values["gait.toe_x"]) == (plant["heel_x"], plant["toe_x"])
+    bodies = [model.trunk, model.left.body, model.right.body]
+    z = sum(b.mass * b.local_to_world(b.center_of_gravity).y for b in bodies) / plant["mass"]
+    assert values["com.com_height"] == pytest.approx(z, abs=5e-3)
+    for _ in range(100):
+        model.step(PlantInputs(), T)
+    assert abs(model.outputs()["theta"]) < 1e-4 and not model.outputs()["fallen"]
