@@ -15,7 +15,7 @@ import pymunk.batch
 from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _lib
 
-from .legs import leg_angles
+from .legs import HIP_RANGE, KNEE_RANGE, leg_angles
 from .params import (
     CONTACT_SLOP,
     CORNER_RADIUS,
@@ -78,6 +78,35 @@ def standing_posture(p: NaoParams) -> tuple[float, float, float]:
         raise ValueError(f"parameter com_height {p.com_height!r}: standing, the ankle pitch "
                          f"{q[0]:.3f} rad is outside [ankle_pitch_min, ankle_pitch_max]")
     return q
+
+
+def _within_ranges(p: NaoParams, dx: float, dz: float) -> bool:
+    """The leg can put the hip dx forward of and dz above the ankle, every joint in range."""
+    try:
+        q = leg_angles(dx, dz)
+    except ValueError:
+        return False
+    return all(lo <= v <= hi for v, (lo, hi) in zip(
+        q, ((p.ankle_pitch_min, p.ankle_pitch_max), KNEE_RANGE, HIP_RANGE), strict=True))
+
+
+def leg_reach(p: NaoParams) -> tuple[float, float]:
+    """The trunk CoM's reach (m) behind and in front of a stance ankle: reach_back and
+    reach_front, each as far as the 2-link leg goes with its ankle, knee and hip within their
+    ranges at the standing height (bisection to 1 µm; the trunk, hips included, moves with
+    its CoM)."""
+    dz = p.com_height - p.com_above_hip - FOOT_HEIGHT
+    out = []
+    for sign, want in ((-1.0, p.reach_back), (1.0, p.reach_front)):
+        if _within_ranges(p, sign * want, dz):
+            out.append(want)
+            continue
+        lo, hi = 0.0, want
+        while hi - lo > 1e-6:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _within_ranges(p, sign * mid, dz) else (lo, mid)
+        out.append(lo)
+    return out[0], out[1]
 
 
 def trunk_box(com_height: float) -> tuple[float, float, float]:

@@ -97,7 +97,8 @@ PARAMETERS: dict[str, tuple[str, str]] = {
                         "would leave the sole) or cop (torque-controlled ankle, CoP clipped)"),
     "reach_back": ("m", "Largest trunk CoM offset behind a stance ankle, in the foot frame"),
     "reach_front": ("m", "Largest trunk CoM offset in front of a stance ankle, in the foot frame"),
-    "reach_speed": ("m/s", "Largest rate of the trunk CoM offset from a stance ankle"),
+    "reach_speed": ("m/s", "A cap on the rate of the trunk CoM offset from a stance ankle, "
+                           "over the legs' motor limit (10: none)"),
     "ankle_max_torque": ("N.m", "Torque limit of each ankle pitch joint"),
     "ankle_stiffness": ("N.m/rad", "Ankle pitch stiffness while a sole pivots"),
     "ankle_damping": ("N.m.s/rad", "Ankle pitch damping while a sole pivots"),

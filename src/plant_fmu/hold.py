@@ -27,7 +27,7 @@ class Hold:
         the motor's torque-speed curve bounds. The spring's rest angle and the held offset
         relax to the command (time constant hold_relax_time), so the hold forgets how it began."""
         p = self.params
-        vmax = p.reach_speed
+        vmax = self._vmax
         ta, tw = ts[2], ts[5]
         relax = self._relax
         wh = self._w0 * h  # the most a joint turns in a substep (rad)
@@ -58,12 +58,12 @@ class Hold:
             # Commanded offset at rest: x_cmd relative to the foot's commanded x, plus what
             # was held when the hold began less the command then (relaxing to 0), within the
             # reach of the foot-frame offset (the ankle's deflection from rest included), at
-            # reach_speed.
+            # the legs' motor-limited speed.
             phi = delta - f.rest
             cp, sp = math.cos(phi), math.sin(phi)
             x_des = (x_cmd - fx) + f.mem
-            lo = (-p.reach_back + f.off_z * sp) / cp
-            hi = (p.reach_front + f.off_z * sp) / cp
+            lo = (-self._reach_back + f.off_z * sp) / cp
+            hi = (self._reach_front + f.off_z * sp) / cp
             dx = _clamp(_clamp(x_des, lo, hi) - f.off_x, -vmax * h, vmax * h)
             f.off_x = _clamp(f.off_x + dx, lo, hi)
             ox = f.off_x + dx / h / self._hold_rate  # lead for the joint's error decay

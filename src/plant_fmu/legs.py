@@ -36,3 +36,31 @@ def leg_angles(dx: float, dz: float, thigh: float = THIGH,
     kx, kz = tibia * math.sin(beta), tibia * math.cos(beta)
     phi = math.atan2(kx - dx, dz - kz)  # the thigh, hip to knee, from vertical
     return -beta, beta + phi, -phi
+
+
+KNEE_RANGE = (-0.092328, 2.112585)
+"""NAO KneePitch range (rad): -5.29 deg ... 121.04 deg (Aldebaran, H25 Joints)."""
+
+HIP_RANGE = (-1.535889, 0.484090)
+"""NAO HipPitch range (rad): -88.00 deg ... 27.73 deg (Aldebaran, H25 Joints)."""
+
+
+def hip_speed_limit(dx: float, dz: float, w0: float, thigh: float = THIGH,
+                    tibia: float = TIBIA) -> float:
+    """The largest horizontal speed (m/s) of the hip, its height and the trunk's pitch held,
+    with every pitch joint (ankle, knee, hip) at most at w0 (rad/s): the joint rates are the
+    leg's inverse Jacobian times the hip velocity (v, 0), and the hip turns by -(ankle +
+    knee). dx, dz (m): the hip over the ankle, as in leg_angles."""
+    ankle, knee, _ = leg_angles(dx, dz, thigh, tibia)
+    beta = -ankle  # the tibia from vertical
+    psi = beta - knee  # the thigh, knee to hip, from vertical
+    cb, sb, cp, sp = math.cos(beta), math.sin(beta), math.cos(psi), math.sin(psi)
+    # d(hip)/d(AnklePitch) = -(tibia (cos b, -sin b) + thigh (cos p, -sin p));
+    # d(hip)/d(KneePitch) = -thigh (cos p, -sin p)
+    j11, j21 = -(tibia * cb + thigh * cp), tibia * sb + thigh * sp
+    j12, j22 = -thigh * cp, thigh * sp
+    det = j11 * j22 - j12 * j21
+    # joint rates per unit hip speed along x: J^-1 (1, 0)
+    qa, qk = j22 / det, -j21 / det
+    worst = max(abs(qa), abs(qk), abs(qa + qk))
+    return w0 / worst

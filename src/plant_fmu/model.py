@@ -12,8 +12,10 @@ balance of the three bodies over each substep (the leg forces are internal and c
 Legs are massless actuators that act with equal and opposite forces and torques on trunk and
 foot, each pair at one world point (the ankle). They obey the NAO's leg limits in every mode:
 the trunk CoM's offset from each stance ankle, in that foot's frame, stays within
-[-reach_back, reach_front] and moves at most at reach_speed; the torque at each ankle is
-limited to ankle_max_torque.
+[-reach_back, reach_front] (each as far as the 2-link leg goes with its joints in range)
+and moves at most as fast as the leg's pitch motors turn it (their
+no-load speed through the 2-link leg's Jacobian, legs.py; reach_speed caps it); the torque at
+each ankle is within the motor's torque-speed curve.
 - swing foot: a PD on the foot pose relative to the trunk (gains scaled by the foot mass);
 - stance feet standing flat: a PD placing the trunk CoM at com_x_cmd relative to the stance
   ankles (its target clipped to the reach and rate-limited), com_height above the ground,
@@ -48,7 +50,7 @@ from typing import Any
 
 from pymunk._chipmunk import lib as _lib
 
-from .bodies import Bodies, trunk_box
+from .bodies import Bodies, leg_reach, trunk_box
 from .hold import Hold
 from .params import (
     AIRBORNE,
@@ -121,6 +123,9 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         self._hold_rate = p.hold_gain
         self._w0 = p.leg_noload_speed * p.motor_speed_scale  # rad/s, a joint's no-load speed
         self._inv_w0 = 1.0 / self._w0
+        self._reach_back, self._reach_front = leg_reach(p)  # m, within the joints' ranges
+        self._hip_dz = p.com_height - p.com_above_hip - FOOT_HEIGHT  # hips over ankles (m)
+        self._vmax = p.reach_speed  # the legs' largest offset rate this step (m/s)
         self._relax = 1.0  # exp(-h / hold_relax_time) for the substep h in use
         self._torque_peak = 0.0  # largest ankle |torque| / motor torque over the step
         self._penetration = 0.0  # deepest sole corner below the ground over the step (m)
@@ -203,6 +208,7 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         sum_tq = 0.0
         st = self._read()
         vx0 = st[0][3]
+        self._vmax = self._leg_speed(st, ls, rs)
         # A swing foot's sensors are read once per step: they are used once it is a stance
         # foot again (the stance changes only between steps), or by the on_substep hook.
         last = n - 1 if self.on_substep is None else 0

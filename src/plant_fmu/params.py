@@ -117,7 +117,7 @@ class NaoParams:
     stance_mode: int = SERVO  # 0 servo (position-controlled legs), 1 cop (torque-controlled)
     reach_back: float = 0.10  # m, largest trunk CoM offset behind a stance ankle (foot frame)
     reach_front: float = 0.10  # m, largest trunk CoM offset in front of a stance ankle
-    reach_speed: float = 0.75  # m/s, largest rate of that offset
+    reach_speed: float = 10.0  # m/s, a cap on that offset's rate over the motors' (10: none)
     ankle_max_torque: float = 7.8  # N m, torque limit of each ankle pitch joint
     ankle_stiffness: float = 100.0  # N m/rad, ankle stiffness while a sole pivots
     ankle_damping: float = 8.0  # N m s/rad, ankle damping while a sole pivots

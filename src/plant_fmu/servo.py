@@ -12,6 +12,7 @@ from typing import Any
 from pymunk._chipmunk import lib as _lib
 
 from .bodies import _apply_at, _Foot, _get_torque, _set_torque
+from .legs import hip_speed_limit
 from .params import COP, PD_MARGIN, PlantInputs
 
 _set_max_force, _get_impulse = _lib.cpConstraintSetMaxForce, _lib.cpConstraintGetImpulse
@@ -119,16 +120,15 @@ class Servo:
                    v_cmd: float, a_cmd: float, h: float,
                    tx: float) -> tuple[float, float, float]:
         """The stance PD's target (x, velocity, acceleration) within the leg limits: the
-        CoM offset from every stance ankle in [-reach_back, reach_front], its rate at most
-        reach_speed (from the last target, or from the trunk when the PD starts); span:
+        CoM offset from every stance ankle in the legs' reach (leg_reach), its rate at most
+        the legs' speed _vmax (from the last target, or from the trunk when the PD starts); span:
         the least and greatest stance ankle x (m)."""
-        p = self.params
-        vmax = p.reach_speed
+        vmax = self._vmax
         q = self._pd_qx(carriers, x_cmd)
         v = _clamp(v_cmd, -vmax, vmax)
         a = a_cmd
-        lo = span[1] - p.reach_back
-        hi = span[0] + p.reach_front
+        lo = span[1] - self._reach_back
+        hi = span[0] + self._reach_front
         if lo > hi:  # feet further apart than the legs reach: midway
             lo = hi = 0.5 * (lo + hi)
         if q < lo or q > hi:
@@ -213,8 +213,7 @@ class Servo:
 
     def _within_reach(self, carriers: list, tx: float) -> bool:
         """The trunk CoM is more than 1 mm inside the reach of every flat stance leg."""
-        p = self.params
-        return all(-p.reach_back + 1e-3 < tx - c[2][0] < p.reach_front - 1e-3
+        return all(-self._reach_back + 1e-3 < tx - c[2][0] < self._reach_front - 1e-3
                    for c in carriers)
 
     def _swing_pd(self, foot: _Foot, is_stance: bool, fx: float, fz: float,
@@ -243,6 +242,21 @@ class Servo:
         _set_torque(fh, _get_torque(fh) + tq)
         _set_torque(th, _get_torque(th) - tq)
         foot.tq = tq
+
+    def _leg_speed(self, st: list[tuple[float, ...]], ls: bool, rs: bool) -> float:
+        """The largest rate (m/s) of the trunk CoM's offset from the stance ankles for this
+        step: the legs' motors at their no-load speed through the 2-link leg's Jacobian at the
+        present offset (each stance foot's, the least), the CoM at com_height, capped by
+        reach_speed."""
+        p = self.params
+        t = st[0]
+        v = p.reach_speed
+        for s, fs in ((ls, st[1]), (rs, st[2])):
+            if s:
+                dx = fs[8] * (t[0] - fs[0]) + fs[9] * (t[1] - fs[1])  # foot frame
+                dx = _clamp(dx, -self._reach_back, self._reach_front)
+                v = min(v, hip_speed_limit(dx, self._hip_dz, self._w0))
+        return v
 
     def _torque_limit(self, w: float) -> float:
         """The largest ankle torque (N m) the motor gives at joint speed w (rad/s), in either
