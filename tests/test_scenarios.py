@@ -100,3 +100,21 @@ def test_walk_metrics_on_a_hand_made_run() -> None:
     assert m["com_inside_support"] is False
     assert m["fallen"] is False
     assert m["jerk_rms_m_s3"] == pytest.approx(np.sqrt(2.0))
+
+
+def test_contact_metrics_report_the_largest() -> None:
+    """The plant's stance_slip, penetration and ankle_torque_peak (issue 25): their largest,
+    up to a fall for a push; nothing where the plant does not record them."""
+    columns = {"time": [0.0, 1.0, 2.0, 3.0, 4.0], "plant.theta": [0.0, 0.1, 0.2, 1.5, 1.6],
+               "plant.fallen": [0, 0, 0, 1, 1], "push.push_force": [0.0, 5.0, 0.0, 0.0, 0.0],
+               "plant.stance_slip": [0.0, 2e-4, 1e-4, 1e-4, 9.0],
+               "plant.penetration": [1e-5, 3e-4, 2e-5, 2e-5, 9.0],
+               "plant.ankle_torque_peak": [0.1, 1.0, 0.5, 0.5, 9.0]}
+    m = push_metrics(hand_made(columns), push_end=2.0)
+    assert (m["stance_slip_max_m"], m["penetration_max_m"], m["ankle_torque_peak_max"]) \
+        == (2e-4, 3e-4, 1.0)  # the 9.0 after the fall (t = 3 s) does not count
+    del columns["push.push_force"]
+    columns.update({"gait.zmp_ref": [0.0] * 5, "com.zmp": [0.0] * 5, "plant.cop_x": [0.0] * 5,
+                    "plant.com_x": [0.0] * 5, "gait.support_min_x": [-0.03] * 5,
+                    "gait.support_max_x": [0.04] * 5, "com.com_jerk": [0.0] * 5})
+    assert walk_metrics(hand_made(columns))["penetration_max_m"] == 9.0  # a walk: every row
