@@ -462,7 +462,8 @@ def test_after_a_fall_it_keeps_stepping_and_reports_it() -> None:
                                  {"cop_margin": 0.05}, {"leg_noload_speed": 0.0},
                                  {"motor_speed_scale": -1.0}, {"hold_relax_time": 0.0},
                                  {"ankle_pitch_min": 1.0}, {"com_height": 0.40},
-                                 {"com_above_hip": -0.01}])
+                                 {"com_above_hip": -0.01}, {"thigh_length": 0.0},
+                                 {"tibia_length": -0.1}])
 def test_bad_parameters_name_the_variable(bad: dict) -> None:
     with pytest.raises(ValueError, match=next(iter(bad))):
         NaoSagittal(NaoParams(**bad))
@@ -594,7 +595,8 @@ def test_two_fmu_instances_do_not_interfere(fmu: tuple) -> None:
                                  {"substeps": 0}, {"reach_back": -0.1}, {"ankle_stiffness": -1.0},
                                  {"ankle_max_torque": -2.0}, {"stance_mode": 5},
                                  {"substeps": 1001}, {"leg_noload_speed": -1.0},
-                                 {"ankle_pitch_min": 1.0}, {"com_height": 0.40}])
+                                 {"ankle_pitch_min": 1.0}, {"com_height": 0.40},
+                                 {"thigh_length": 0.0}, {"motor_speed_scale": 0.0}])
 def test_fmu_bad_parameter_fails_with_its_name(fmu: tuple, bad: dict) -> None:
     from fmpy.fmi1 import FMICallException
 

@@ -71,7 +71,7 @@ def standing_posture(p: NaoParams) -> tuple[float, float, float]:
     com_height where the leg cannot take that posture or a joint leaves its range."""
     dz = p.com_height - p.com_above_hip - FOOT_HEIGHT
     try:
-        q = leg_angles(0.0, dz)
+        q = leg_angles(0.0, dz, p.thigh_length, p.tibia_length)
     except ValueError as exc:
         raise ValueError(f"parameter com_height {p.com_height!r}: {exc}") from None
     if not p.ankle_pitch_min <= q[0] <= p.ankle_pitch_max:
@@ -83,7 +83,7 @@ def standing_posture(p: NaoParams) -> tuple[float, float, float]:
 def _within_ranges(p: NaoParams, dx: float, dz: float) -> bool:
     """The leg can put the hip dx forward of and dz above the ankle, every joint in range."""
     try:
-        q = leg_angles(dx, dz)
+        q = leg_angles(dx, dz, p.thigh_length, p.tibia_length)
     except ValueError:
         return False
     return all(lo <= v <= hi for v, (lo, hi) in zip(

@@ -105,6 +105,8 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "rigid_hold": ("", "1: rigid ankle while a sole pivots (the former model), 0: compliant"),
     "cop_margin": ("m", "stance_mode cop: the CoP stays this far inside the soles"),
     "com_above_hip": ("m", "Trunk CoM height above the hip pitch axes"),
+    "thigh_length": ("m", "Hip to knee pitch axis"),
+    "tibia_length": ("m", "Knee to ankle pitch axis"),
     "ankle_pitch_min": ("rad", "Ankle pitch range, lower end (NAO AnklePitch convention: "
                                "positive toe down relative to the tibia)"),
     "ankle_pitch_max": ("rad", "Ankle pitch range, upper end (NAO AnklePitch convention)"),

@@ -124,6 +124,8 @@ class NaoParams:
     rigid_hold: int = 0  # 1: rigid ankle while a sole pivots (the former model)
     cop_margin: float = 0.005  # m, stance_mode cop: the CoP stays this far inside the soles
     com_above_hip: float = 0.06  # m, trunk CoM above the hip pitch axes
+    thigh_length: float = 0.100  # m, hip to knee pitch axis (NAO H25 ThighLength)
+    tibia_length: float = 0.1029  # m, knee to ankle pitch axis (NAO H25 TibiaLength)
     ankle_pitch_min: float = -1.189442  # rad, NAO AnklePitch range (-68.15 deg)
     ankle_pitch_max: float = 0.922581  # rad, (52.86 deg)
     hold_relax_time: float = HOLD_RELAX_TIME  # s, the hold relaxes to the command so fast
@@ -174,6 +176,8 @@ class NaoParams:
             ("ankle_damping", self.ankle_damping >= 0, "must be >= 0"),
             ("rigid_hold", self.rigid_hold in (0, 1), "must be 0 or 1"),
             ("com_above_hip", self.com_above_hip >= 0, "must be >= 0"),
+            ("thigh_length", self.thigh_length > 0, "must be > 0"),
+            ("tibia_length", self.tibia_length > 0, "must be > 0"),
             ("ankle_pitch_min", self.ankle_pitch_min < self.ankle_pitch_max,
              "must be < ankle_pitch_max"),
             ("hold_relax_time", self.hold_relax_time > 0, "must be > 0"),

@@ -255,7 +255,8 @@ class Servo:
             if s:
                 dx = fs[8] * (t[0] - fs[0]) + fs[9] * (t[1] - fs[1])  # foot frame
                 dx = _clamp(dx, -self._reach_back, self._reach_front)
-                v = min(v, hip_speed_limit(dx, self._hip_dz, self._w0))
+                v = min(v, hip_speed_limit(dx, self._hip_dz, self._w0, p.thigh_length,
+                                           p.tibia_length))
         return v
 
     def _torque_limit(self, w: float) -> float:
