@@ -17,6 +17,7 @@ from pymunk._chipmunk import lib as _lib
 
 from .legs import HIP_RANGE, KNEE_RANGE, leg_angles
 from .params import (
+    COLLISION_BIAS,
     CONTACT_SLOP,
     CORNER_RADIUS,
     DOUBLE,
@@ -205,6 +206,7 @@ class Bodies:
         space.gravity = (0.0, -p.gravity)
         space.iterations = p.solver_iterations
         space.collision_slop = CONTACT_SLOP
+        space.collision_bias = COLLISION_BIAS
         space.damping = 1.0
         ground = pymunk.Poly(space.static_body, [(-100.0, -2.0), (100.0, -2.0),
                                                  (100.0, 0.0), (-100.0, 0.0)])

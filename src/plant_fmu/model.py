@@ -197,11 +197,9 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         left, right = self.left, self.right
         handles = (self.trunk._body, left.body._body, right.body._body)
         space = self.space._space
-        gh = p.gravity * h  # gravity's velocity change over a substep (m/s)
         push = inputs.push_force
         m_t, i_t, m_f, i_f = self.m_trunk, p.pitch_inertia, p.foot_mass, self._foot_moment
-        push_h = push * h  # the push's impulse over a substep (N s)
-        self._relax = math.exp(-h / p.hold_relax_time)
+        relax_h = math.exp(-h / p.hold_relax_time)
         self._torque_peak = self._penetration = 0.0
         sum_jz = 0.0
         sum_m = 0.0
@@ -213,37 +211,47 @@ class NaoSagittal(Bodies, Servo, Hold, Sensors):
         # foot again (the stance changes only between steps), or by the on_substep hook.
         last = n - 1 if self.on_substep is None else 0
         for k in range(n):
-            self._servo(inputs, k * h, h, ls, rs, st, handles)
-            if push != 0.0:
-                _lib.cpBodyApplyForceAtLocalPoint(handles[0], (push, 0.0), (0.0, 0.0))
-            _lib.cpSpaceStep(space, h)
-            new = self._read()
-            # The ground's impulse and its moment about x = 0 from the momentum balance of
-            # the three bodies: the leg pairs cancel (each pair acts at one world point).
-            jz, mj = body_impulse(st[0], new[0], m_t, i_t, push_h, h, gh)
-            jz_l, mj_l = body_impulse(st[1], new[1], m_f, i_f, 0.0, h, gh)
-            jz_r, mj_r = body_impulse(st[2], new[2], m_f, i_f, 0.0, h, gh)
-            jz = 0.0 + jz + jz_l + jz_r
-            mj = 0.0 + mj + mj_l + mj_r
-            sum_jz += jz
-            sum_m += mj
-            if jz > IMPULSE_EPS:
-                self._sub_cop = mj / jz
-            # each ankle's torque, and its ratio to the motor's at the joint speed the servo
-            # saw (the substep's start)
-            tq_l = self._leg_torque(left, h, st[1][5] - st[0][5])
-            tq_r = self._leg_torque(right, h, st[2][5] - st[0][5])
-            st = new
-            if ls or k >= last:
-                self._sense_foot(left, new[1], ls)
-            if rs or k >= last:
-                self._sense_foot(right, new[2], rs)
-            if ls:
-                sum_tq += tq_l
-            if rs:
-                sum_tq += tq_r
-            if self.on_substep is not None:
-                self.on_substep(self)
+            # A substep in which a sole corner would sink deeper than LANDING_DEPTH (an
+            # impact: pymunk finds a contact only after moving the bodies) is split into
+            # pieces short enough that it does not.
+            pieces = self._pieces(st, h)
+            hk = h / pieces
+            gh = p.gravity * hk  # gravity's velocity change over a piece (m/s)
+            push_h = push * hk  # the push's impulse over a piece (N s)
+            self._relax = relax_h if pieces == 1 else math.exp(-hk / p.hold_relax_time)
+            weight = 1.0 / pieces
+            for j in range(pieces):
+                self._servo(inputs, k * h + j * hk, hk, ls, rs, st, handles)
+                if push != 0.0:
+                    _lib.cpBodyApplyForceAtLocalPoint(handles[0], (push, 0.0), (0.0, 0.0))
+                _lib.cpSpaceStep(space, hk)
+                new = self._read()
+                # The ground's impulse and its moment about x = 0 from the momentum balance
+                # of the three bodies: the leg pairs cancel (each pair acts at one point).
+                jz, mj = body_impulse(st[0], new[0], m_t, i_t, push_h, hk, gh)
+                jz_l, mj_l = body_impulse(st[1], new[1], m_f, i_f, 0.0, hk, gh)
+                jz_r, mj_r = body_impulse(st[2], new[2], m_f, i_f, 0.0, hk, gh)
+                jz = 0.0 + jz + jz_l + jz_r
+                mj = 0.0 + mj + mj_l + mj_r
+                sum_jz += jz
+                sum_m += mj
+                if jz > IMPULSE_EPS:
+                    self._sub_cop = mj / jz
+                # each ankle's torque, and its ratio to the motor's at the joint speed the
+                # servo saw (the piece's start)
+                tq_l = self._leg_torque(left, hk, st[1][5] - st[0][5])
+                tq_r = self._leg_torque(right, hk, st[2][5] - st[0][5])
+                st = new
+                if ls or k >= last:
+                    self._sense_foot(left, new[1], ls)
+                if rs or k >= last:
+                    self._sense_foot(right, new[2], rs)
+                if ls:
+                    sum_tq += tq_l * weight
+                if rs:
+                    sum_tq += tq_r * weight
+                if self.on_substep is not None:
+                    self.on_substep(self)
         self.time += dt
         self._normal_force = sum_jz / dt
         self._ankle_torque = sum_tq / n

@@ -47,6 +47,12 @@ TRUNK_DEPTH = 0.10
 CONTACT_SLOP = 1e-5
 """pymunk collision_slop (m): allowed ground penetration."""
 
+COLLISION_BIAS = 1e-30
+"""pymunk collision_bias: the fraction of a contact's overlap left after 1 s. pymunk's default,
+(1 - 0.1)^60 = 0.0018, corrects 1.3 % of it per 2 ms substep and let a loaded edge sink 0.6 mm;
+1e-30 corrects 13 % per substep. Chipmunk corrects with separate bias velocities, so this adds
+no kinetic energy."""
+
 SETTLE_TIME = 0.5
 """Time (s) the model is run with its initial commands while it is built (before t = 0)."""
 
@@ -72,6 +78,14 @@ sole, the flat-sole PD's pitch in joint space; the spring's set point moves, an 
 action, at most at the joints' no-load speed) and the held CoM offset to com_x_cmd − the
 foot's commanded x, at com_height: nothing about how the hold began persists."""
 
+
+LANDING_DEPTH = 2e-4
+"""A substep in which a sole corner, moving at its present velocity, would end more than this
+(m) below the ground is split into pieces so short that it would not (an impact: pymunk finds a
+contact only after it has moved the bodies, so a corner lands up to v h deep)."""
+
+MAX_PIECES = 32
+"""The most pieces a substep is split into."""
 
 STOP_MARGIN = 0.05
 """An ankle's joint stop is in the pymunk space while its AnklePitch is within this (rad) of

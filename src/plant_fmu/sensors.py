@@ -12,7 +12,18 @@ from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _lib
 
 from .bodies import _Foot
-from .params import AIRBORNE, CORNER_RADIUS, FLAT, FLAT_GAP, HEEL, IMPULSE_EPS, TOE, TOUCH_GAP
+from .params import (
+    AIRBORNE,
+    CORNER_RADIUS,
+    FLAT,
+    FLAT_GAP,
+    HEEL,
+    IMPULSE_EPS,
+    LANDING_DEPTH,
+    MAX_PIECES,
+    TOE,
+    TOUCH_GAP,
+)
 
 _R = CORNER_RADIUS
 
@@ -99,6 +110,24 @@ class Sensors:
         foot.body.each_arbiter(visit)
         foot.heel_on = acc[0] > IMPULSE_EPS
         foot.toe_on = acc[1] > IMPULSE_EPS
+
+    def _pieces(self, st: list[tuple[float, ...]], h: float) -> int:
+        """Into how many pieces the substep of h (s) from the bodies' state st is split: so
+        many that no sole corner moving at its present velocity ends deeper than LANDING_DEPTH
+        below the ground after a piece (1 when none would)."""
+        worst = 0.0  # the deepest predicted end of a corner (m, positive below the ground)
+        drop = 0.0  # how far that corner moves down in the substep (m)
+        for fs, foot in ((st[1], self.left), (st[2], self.right)):
+            z, vz, w, ca, sa = fs[1], fs[4], fs[5], fs[8], fs[9]
+            for cx in (foot.heel_x, foot.toe_x):
+                # the corner circle's lowest point and its vertical speed
+                zc = z + sa * cx + ca * _R - _R
+                dz = h * (vz + w * (ca * cx - sa * _R))
+                if -(zc + dz) > worst:
+                    worst, drop = -(zc + dz), -dz
+        if worst <= LANDING_DEPTH or drop <= LANDING_DEPTH:
+            return 1
+        return min(MAX_PIECES, math.ceil(drop / LANDING_DEPTH))
 
     def _classify(self, left_stance: bool, right_stance: bool) -> int:
         """Contact state of the stance feet: 0 airborne, 1 flat, 2 toe only, 3 heel only."""
