@@ -346,7 +346,7 @@ def test_a_fall_lands_the_trunk_on_the_ground(push: float) -> None:
     pytest.param({"force": 12.0, "duration": 1.0, "am": True, "n_steps": 16},
                  marks=[pytest.mark.slow,
                         pytest.mark.xfail(strict=True, reason="not met (issue 25): the frozen "
-                                          "legs prop the trunk on the feet's toes, 1.994 rad")]),
+                                          "legs prop the trunk on the feet's toes, 1.97 rad")]),
 ])
 def test_a_fall_ends_on_the_ground_or_a_joint_stop(trial: dict) -> None:
     """NAO's ankle pitch range holds in every substep (AnklePitch from the bodies' angles and
