@@ -11,7 +11,13 @@ import pytest
 
 from orchestrator.__main__ import main as cli
 from orchestrator.metrics import push_metrics, walk_metrics
-from orchestrator.scenario import run_trials, scenario_names
+from orchestrator.scenario import (
+    load_scenario,
+    run_scenario,
+    run_trials,
+    scenario_file,
+    scenario_names,
+)
 
 WALK_KEYS = {"zmp_rms_error_m", "zmp_max_error_m", "cop_rms_error_m", "com_inside_support",
              "fallen"}
@@ -45,6 +51,19 @@ def test_fig6_falls_and_fig7_does_not_at_the_measured_push(tmp_path: Path) -> No
     assert off["fallen"] and off["time_of_fall_s"] > 5.0
     assert not on["fallen"] and on["time_of_fall_s"] is None
     assert (tmp_path / "fig6_fig7.png").exists() and (tmp_path / "fig6_fig7.svg").exists()
+
+
+def test_a_loop_that_does_not_raise_the_capacity_is_reported_not_refused(tmp_path: Path) -> None:
+    """push_force auto where the loop lowers the capacity (given here: 6 N off, 5 N on, as
+    the bisection's cache): the trial runs at the halfway 5.5 N and says the loop does not
+    raise the capacity, instead of stopping `scenario all`."""
+    sc = load_scenario(scenario_file("fig6_walking"))
+    stop = 5.3
+    key = (str(sc.system), tuple(map(str, sc.parameter_sets)), stop, ())
+    metrics, _ = run_scenario(sc, tmp_path, stop_time=stop, capacities={key: (6.0, 5.0)})
+    assert metrics["push_force_n"] == pytest.approx(5.5)
+    assert metrics["loop_raises_capacity"] is False
+    assert any("does not raise" in w for w in metrics["warnings"])
 
 
 def hand_made(columns: dict[str, list[float]]) -> np.ndarray:
