@@ -268,7 +268,8 @@ def test_leg_limits_hold_under_the_strongest_loop_push(strongest_loop_push: floa
 
 class _AnkleMeter:
     """After every substep, each ankle joint's |torque| (its impulse / h) against the motor's
-    linear torque-speed curve at the joint speed the substep began with."""
+    at the joint speed the substep began with: driving (torque along the joint's motion) the
+    linear torque-speed curve, braking (against it) the stall torque, the current limit."""
 
     def __init__(self) -> None:
         self.worst = 0.0
@@ -279,9 +280,11 @@ class _AnkleMeter:
         w0 = model.params.leg_noload_speed * model.params.motor_speed_scale
         for f in (model.left, model.right):
             w = self.w.get(id(f))
-            if f.joints and w is not None:
-                limit = model.params.ankle_max_torque * max(0.0, 1.0 - abs(w) / w0)
-                self.worst = max(self.worst, abs(f.joints[-1].impulse) / h / max(limit, 1e-12))
+            if f.joints and w is not None and not model.frozen:  # limp after a fall
+                j = f.joints[-1].impulse  # on the foot (pymunk sense)
+                share = 1.0 if j * w < 0.0 else max(0.0, 1.0 - abs(w) / w0)
+                limit = model.params.ankle_max_torque * share
+                self.worst = max(self.worst, abs(j) / h / max(limit, 1e-12))
             self.w[id(f)] = f.body.angular_velocity - model.trunk.angular_velocity
 
 
@@ -344,9 +347,7 @@ def test_a_fall_lands_the_trunk_on_the_ground(push: float) -> None:
 @pytest.mark.parametrize("trial", [
     {"force": 30.0, "duration": 0.5, "am": False},
     pytest.param({"force": 12.0, "duration": 1.0, "am": True, "n_steps": 16},
-                 marks=[pytest.mark.slow,
-                        pytest.mark.xfail(strict=True, reason="not met (issue 25): the frozen "
-                                          "legs prop the trunk on the feet's toes, 1.97 rad")]),
+                 marks=pytest.mark.slow),
 ])
 def test_a_fall_ends_on_the_ground_or_a_joint_stop(trial: dict) -> None:
     """NAO's ankle pitch range holds in every substep (AnklePitch from the bodies' angles and

@@ -153,12 +153,19 @@ class _Foot:
             j.error_bias = bias
         self.pivot.max_force = p.stance_max_force
         self.gear.max_force = p.ankle_max_torque
+        # The limp leg after a fall (the motors off): the ankle anywhere the 2-link leg
+        # reaches from the hip, between |thigh - tibia| and thigh + tibia away from it.
+        self.limp = pymunk.SlideJoint(trunk, self.body, (0.0, -p.com_above_hip), (0.0, 0.0),
+                                      abs(p.thigh_length - p.tibia_length),
+                                      p.thigh_length + p.tibia_length)
+        self.limp.collide_bodies = False
         # The ankle's joint stops (always in the space): NAO's AnklePitch = ankle0 + trunk
         # angle - foot angle (pymunk sense) within [ankle_pitch_min, ankle_pitch_max];
         # chipmunk's limit is on foot angle - trunk angle.
         self.stop = pymunk.RotaryLimitJoint(trunk, self.body, ankle0 - p.ankle_pitch_max,
                                             ankle0 - p.ankle_pitch_min)
         self.stop.collide_bodies = False
+        self.stop.error_bias = COLLISION_BIAS  # a stop corrects its overlap as a contact does
         # It is in the space only while the ankle is within STOP_MARGIN of an end (the
         # servos' _check_stops): away from the ends it would cost solver time for nothing.
         self.stop_on = False

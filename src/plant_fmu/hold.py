@@ -1,6 +1,6 @@
 """The legs' hold while a sole pivots on an edge: each stance leg holds the trunk at its
 ankle (pymunk PivotJoint) with a compliant, torque-limited ankle (DampedRotarySpring) or, with
-rigid_hold, a rigid one (GearJoint); and the legs frozen in their last pose after a fall.
+rigid_hold, a rigid one (GearJoint); and the limp legs after a fall.
 """
 
 from __future__ import annotations
@@ -54,7 +54,16 @@ class Hold:
                     f.rest += e - math.copysign(tmax / k, e)
                 f.spring.rest_angle = f.rest
             # Spring plus damping (or the gear) within the motor's torque at this joint speed.
-            _set_max_force(f.joints[-1]._constraint, self._torque_limit(sb[5] - tw))
+            # The quadrant from the torque the joint will apply to the foot: the spring's
+            # k (angle - rest) at the angle it will see, less the damping (Munk2D's
+            # cpDampedRotarySpring); the rigid gear's from its last impulse.
+            w = sb[5] - tw
+            if p.rigid_hold:
+                lim = self._joint_limit(f.gear, w)
+            else:
+                lim = self._torque_limit(w, p.ankle_stiffness * (d_next - f.rest)
+                                         - p.ankle_damping * w)
+            _set_max_force(f.joints[-1]._constraint, lim)
             # Commanded offset at rest: x_cmd relative to the foot's commanded x, plus what
             # was held when the hold began less the command then (relaxing to 0), within the
             # reach of the foot-frame offset (the ankle's deflection from rest included), at
@@ -100,19 +109,17 @@ class Hold:
         f.holding = True
 
     def _freeze(self) -> None:
-        """After a fall: every leg holds its present pose rigidly (PivotJoint + GearJoint at
-        the leg limits); no servo acts any more."""
+        """After a fall: the legs' motors are off (NAO's fall manager takes the stiffness
+        off) and each leg goes limp: its ankle stays where the 2-link leg reaches from the
+        hip (SlideJoint), the ankle within its joint stops; no servo acts any more. A leg
+        frozen stiff instead props the trunk on the feet (1.97 rad in a walking fall)."""
         p = self.params
         self.frozen = True
         self.holding = False
         self._pd_on = False
         for f in (self.left, self.right):
             f.holding = False
-            f.pivot.anchor_a = self.trunk.world_to_local(f.body.position)
-            f.gear.phase = f.body.angle - self.trunk.angle
-            f.gear.max_force = p.ankle_max_torque
-            f.pivot.max_force = p.stance_max_force
-            f.attach(self.space, (f.pivot, f.gear))
+            f.attach(self.space, (f.limp,))
         if p.hold_iterations != self._iterations:
             self.space.iterations = self._iterations = p.hold_iterations
 
@@ -120,12 +127,16 @@ class Hold:
         """Ankle torque (N m, positive pitching the foot toward +x) the leg applied to a foot
         over the last substep; w: the joint speed (rad/s) at its start. Keeps the largest
         |torque| / the motor's torque at w in self._torque_peak."""
+        if self.frozen:
+            return 0.0  # limp: no motor torque
         if foot.joints:
             tq = -_get_impulse(foot.joints[-1]._constraint) / h  # the ankle: spring or gear
         else:
             tq = -foot.tq
-        lim = self._torque_limit(w)
-        ratio = abs(tq) / lim if lim > 0.0 else (0.0 if tq == 0.0 else math.inf)
+        lim = self._torque_limit(w, -tq)
+        # a driving torque beyond the no-load speed (the quadrant mispredicted) shows as a
+        # ratio far above 1, measured against a thousandth of the stall torque
+        ratio = abs(tq) / max(lim, 1e-3 * self.params.ankle_max_torque)
         if ratio > self._torque_peak:
             self._torque_peak = ratio
         return tq

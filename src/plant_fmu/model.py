@@ -32,7 +32,8 @@ each ankle is within the motor's torque-speed curve.
   centre of pressure stays inside the soles less cop_margin; the sole only pivots when the
   legs reach their limits or a sole lands on an edge.
 Once fallen (trunk-ground contact, com_z below fall_com_z_ratio * com_height, or, secondary,
-|theta| > fall_theta) the legs freeze in their last pose. Every force on the ground comes from
+|theta| > fall_theta) the legs' motors are off and the legs go limp: each ankle stays within
+the 2-link leg's reach of the hip and within its joint stops. Every force on the ground comes from
 the contact solver.
 
 The model is split by concern: params.py (parameters, inputs, constants), bodies.py (the

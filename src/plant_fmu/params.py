@@ -87,6 +87,11 @@ contact only after it has moved the bodies, so a corner lands up to v h deep).""
 MAX_PIECES = 32
 """The most pieces a substep is split into."""
 
+STOP_DEPTH = 2e-3
+"""A substep in which an ankle, turning at its present speed, would end more than this (rad)
+past a joint stop is split into pieces so short that it would not (the stop, like a contact,
+acts only once it is violated)."""
+
 STOP_MARGIN = 0.05
 """An ankle's joint stop is in the pymunk space while its AnklePitch is within this (rad) of
 an end of its range: more than a joint turns in a substep (25 rad/s x 2 ms)."""

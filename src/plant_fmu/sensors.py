@@ -21,6 +21,8 @@ from .params import (
     IMPULSE_EPS,
     LANDING_DEPTH,
     MAX_PIECES,
+    STOP_DEPTH,
+    STOP_MARGIN,
     TOE,
     TOUCH_GAP,
 )
@@ -114,7 +116,8 @@ class Sensors:
     def _pieces(self, st: list[tuple[float, ...]], h: float) -> int:
         """Into how many pieces the substep of h (s) from the bodies' state st is split: so
         many that no sole corner moving at its present velocity ends deeper than LANDING_DEPTH
-        below the ground after a piece (1 when none would)."""
+        below the ground after a piece, nor an ankle further than STOP_DEPTH past its stop
+        (1 when none would)."""
         worst = 0.0  # the deepest predicted end of a corner (m, positive below the ground)
         drop = 0.0  # how far that corner moves down in the substep (m)
         for fs, foot in ((st[1], self.left), (st[2], self.right)):
@@ -125,9 +128,20 @@ class Sensors:
                 dz = h * (vz + w * (ca * cx - sa * _R))
                 if -(zc + dz) > worst:
                     worst, drop = -(zc + dz), -dz
-        if worst <= LANDING_DEPTH or drop <= LANDING_DEPTH:
-            return 1
-        return min(MAX_PIECES, math.ceil(drop / LANDING_DEPTH))
+        n = 1
+        if worst > LANDING_DEPTH and drop > LANDING_DEPTH:
+            n = math.ceil(drop / LANDING_DEPTH)
+        # An ankle that would run into its joint stop by more than STOP_DEPTH: the stop only
+        # acts once violated (pymunk moves the bodies first), so the pieces are so short that
+        # it overshoots by at most that.
+        ta, tw = st[0][2], st[0][5]
+        for fs, foot in ((st[1], self.left), (st[2], self.right)):
+            d = ta - fs[2]
+            d_next = d + h * (tw - fs[5])
+            lo, hi = foot.stop_lo - STOP_MARGIN, foot.stop_hi + STOP_MARGIN
+            if (d >= lo and d_next < lo - STOP_DEPTH) or (d <= hi and d_next > hi + STOP_DEPTH):
+                n = max(n, math.ceil(abs(d_next - d) / STOP_DEPTH))
+        return min(MAX_PIECES, n)
 
     def _classify(self, left_stance: bool, right_stance: bool) -> int:
         """Contact state of the stance feet: 0 airborne, 1 flat, 2 toe only, 3 heel only."""

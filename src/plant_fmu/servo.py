@@ -41,19 +41,19 @@ class Servo:
         """Apply the leg servos for the substep of h (s) starting tau (s) into the step."""
         left, right = self.left, self.right
         left.tq = right.tq = 0.0
-        ta = st[0][2]
+        ta, tw = st[0][2], st[0][5]
         for f, fs in ((left, st[1]), (right, st[2])):
             d = ta - fs[2]
-            near = d < f.stop_lo or d > f.stop_hi
+            d_next = d + h * (tw - fs[5])  # where the joint will be after the substep
+            near = (d < f.stop_lo or d > f.stop_hi or d_next < f.stop_lo
+                    or d_next > f.stop_hi)
             if near != f.stop_on:
                 f.stop_on = near
                 if near:
                     self.space.add(f.stop)
                 else:
                     self.space.remove(f.stop)
-        if self.frozen:
-            for f, fs in ((left, st[1]), (right, st[2])):  # the frozen ankles' motors
-                _set_max_force(f.gear._constraint, self._torque_limit(fs[5] - st[0][5]))
+        if self.frozen:  # limp legs: no motor acts
             return
         p = self.params
         x_cmd = u.com_x_cmd + u.com_vx_cmd * tau + 0.5 * u.com_ax_cmd * tau * tau
@@ -259,12 +259,23 @@ class Servo:
                                            p.tibia_length))
         return v
 
-    def _torque_limit(self, w: float) -> float:
-        """The largest ankle torque (N m) the motor gives at joint speed w (rad/s), in either
-        direction: its linear torque-speed curve, the stall torque ankle_max_torque at rest
-        and 0 at the no-load speed (taken for braking too, which a DC motor could exceed)."""
+    def _torque_limit(self, w: float, tq: float = 0.0) -> float:
+        """The largest ankle torque (N m) the motor gives at joint speed w (rad/s, foot less
+        trunk, pymunk sense), tq (N m) being the torque on the foot (pymunk sense) whose
+        sign tells the quadrant. Driving (tq w >= 0): the linear torque-speed curve, the stall
+        torque ankle_max_torque at rest and 0 at the no-load speed and beyond. Braking
+        (tq w < 0, the load back-drives the motor): the curve gives stall (1 + |w|/w0), more
+        than the stall torque, so the current limit, the stall torque, bounds it; a joint
+        driven past its no-load speed is braked, not let go."""
+        if tq * w < 0.0:
+            return self.params.ankle_max_torque
         r = 1.0 - abs(w) * self._inv_w0
         return self.params.ankle_max_torque * r if r > 0.0 else 0.0
+
+    def _joint_limit(self, joint: Any, w: float) -> float:
+        """_torque_limit for an ankle joint (spring or gear, trunk to foot) at joint speed w
+        (rad/s), the quadrant taken from the torque it applied to the foot last substep."""
+        return self._torque_limit(w, _get_impulse(joint._constraint))
 
     @staticmethod
     def _limit(fx: float, fz: float, tq: float, fmax: float,
