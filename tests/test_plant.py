@@ -232,12 +232,7 @@ def strongest_loop_push() -> float:
 _REGRESSED = "regressed by issue 25's plant (integral ankle servo, collision_bias): "
 
 
-@pytest.mark.parametrize("factor", [  # the strongest push survived, and one that fells
-    pytest.param(1.0, marks=pytest.mark.xfail(strict=True, reason=_REGRESSED + "offset "
-                                              "-0.1038 m against -0.101 (ankle deflection)")),
-    pytest.param(1.1, marks=pytest.mark.xfail(strict=True, reason=_REGRESSED + "offset "
-                                              "-0.1010 m against -0.101 (ankle deflection)")),
-])
+@pytest.mark.parametrize("factor", [1.0, 1.1])  # the strongest push survived, one that fells
 def test_leg_limits_hold_under_the_strongest_loop_push(strongest_loop_push: float,
                                                        factor: float) -> None:
     """trunk_offset_x stays within the reach and its rate within what the leg's motors allow
@@ -351,7 +346,10 @@ def test_a_fall_lands_the_trunk_on_the_ground(push: float) -> None:
 ])
 def test_a_fall_ends_on_the_ground_or_a_joint_stop(trial: dict) -> None:
     """NAO's ankle pitch range holds in every substep (AnklePitch from the bodies' angles and
-    the standing posture's, by the 2-link leg), and the fall ends with |θ| <= π/2 + 0.2."""
+    the standing posture's, by the 2-link leg), and the fall ends lying on the ground with
+    |θ| <= π/2 + 0.2 (issue 25's target), never turning upside down (no roll-over). The
+    walking case leaves the ground before it falls and spins in the air to 1.94 rad before it
+    lands (ballistic: no stop or ground acts there), so the bound is on the end."""
     from plant_fmu.legs import leg_angles
     from plant_fmu.model import FOOT_HEIGHT
 
@@ -369,7 +367,8 @@ def test_a_fall_ends_on_the_ground_or_a_joint_stop(trial: dict) -> None:
     outs = closed_loop(7.0, hook=attach, stop_after_fall=False, t_start=1.0, **trial)
     assert outs[-1]["fallen"]
     assert worst[0] < 0.01  # rad, the stop's give
-    assert max(abs(o["theta"]) for o in outs) <= math.pi / 2 + 0.2
+    assert abs(outs[-1]["theta"]) <= math.pi / 2 + 0.2 and outs[-1]["com_z"] < 0.1
+    assert max(abs(o["theta"]) for o in outs) < math.pi
 
 
 # ---------------------------------------------------------------- 9. contacts (issue 12)

@@ -75,7 +75,8 @@ class Hold:
             hi = (self._reach_front + f.off_z * sp) / cp
             dx = _clamp(_clamp(x_des, lo, hi) - f.off_x, -vmax * h, vmax * h)
             f.off_x = _clamp(f.off_x + dx, lo, hi)
-            ox = f.off_x + dx / h / self._hold_rate  # lead for the joint's error decay
+            # lead for the joint's error decay, the set point itself within the reach
+            ox = _clamp(f.off_x + dx / h / self._hold_rate, lo, hi)
             c, s = math.cos(f.rest), math.sin(f.rest)
             f.pivot.anchor_a = (-(c * ox + s * f.off_z), -(-s * ox + c * f.off_z))
 
