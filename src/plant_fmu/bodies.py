@@ -166,8 +166,9 @@ class _Foot:
                                             ankle0 - p.ankle_pitch_min)
         self.stop.collide_bodies = False
         self.stop.error_bias = COLLISION_BIAS  # a stop corrects its overlap as a contact does
-        # It is in the space only while the ankle is within STOP_MARGIN of an end (the
-        # servos' _check_stops): away from the ends it would cost solver time for nothing.
+        # It is in the space only while the ankle is within STOP_MARGIN of an end
+        # (Sensors._pieces, which also splits substeps at a stop): away from the ends it
+        # would cost solver time for nothing.
         self.stop_on = False
         self.stop_lo = p.ankle_pitch_min + STOP_MARGIN - ankle0  # trunk - foot angle (rad)
         self.stop_hi = p.ankle_pitch_max - STOP_MARGIN - ankle0

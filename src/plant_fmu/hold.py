@@ -134,7 +134,11 @@ class Hold:
             tq = -_get_impulse(foot.joints[-1]._constraint) / h  # the ankle: spring or gear
         else:
             tq = -foot.tq
-        lim = self._torque_limit(w, -tq)
+        if tq * w > 0.0:  # braking (the torque on the foot, -tq, against w): the stall torque
+            lim = self.params.ankle_max_torque
+        else:  # _torque_limit's driving quadrant, inlined (every substep, both feet)
+            r = 1.0 - abs(w) * self._inv_w0
+            lim = self.params.ankle_max_torque * r if r > 0.0 else 0.0
         # a driving torque beyond the no-load speed (the quadrant mispredicted) shows as a
         # ratio far above 1, measured against a thousandth of the stall torque
         ratio = abs(tq) / max(lim, 1e-3 * self.params.ankle_max_torque)

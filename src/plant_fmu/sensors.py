@@ -117,31 +117,49 @@ class Sensors:
         """Into how many pieces the substep of h (s) from the bodies' state st is split: so
         many that no sole corner moving at its present velocity ends deeper than LANDING_DEPTH
         below the ground after a piece, nor an ankle further than STOP_DEPTH past its stop
-        (1 when none would)."""
+        (1 when none would). Also puts each ankle's joint stop into the space while the
+        ankle is, or at its present speed will be after the substep, within STOP_MARGIN of
+        an end of its range (away from the ends it would cost solver time for nothing)."""
         worst = 0.0  # the deepest predicted end of a corner (m, positive below the ground)
         drop = 0.0  # how far that corner moves down in the substep (m)
-        for fs, foot in ((st[1], self.left), (st[2], self.right)):
-            z, vz, w, ca, sa = fs[1], fs[4], fs[5], fs[8], fs[9]
-            for cx in (foot.heel_x, foot.toe_x):
-                # the corner circle's lowest point and its vertical speed
-                zc = z + sa * cx + ca * _R - _R
-                dz = h * (vz + w * (ca * cx - sa * _R))
-                if -(zc + dz) > worst:
-                    worst, drop = -(zc + dz), -dz
         n = 1
-        if worst > LANDING_DEPTH and drop > LANDING_DEPTH:
-            n = math.ceil(drop / LANDING_DEPTH)
-        # An ankle that would run into its joint stop by more than STOP_DEPTH: the stop only
-        # acts once violated (pymunk moves the bodies first), so the pieces are so short that
-        # it overshoots by at most that.
         ta, tw = st[0][2], st[0][5]
         for fs, foot in ((st[1], self.left), (st[2], self.right)):
-            d = ta - fs[2]
+            z, vz, w, ca, sa = fs[1], fs[4], fs[5], fs[8], fs[9]
+            # the corner circles' lowest points and their vertical speeds
+            base = z + ca * _R - _R
+            vb = vz - w * sa * _R
+            cx = foot.heel_x
+            dz = h * (vb + w * ca * cx)
+            end = base + sa * cx + dz
+            if -end > worst:
+                worst, drop = -end, -dz
+            cx = foot.toe_x
+            dz = h * (vb + w * ca * cx)
+            end = base + sa * cx + dz
+            if -end > worst:
+                worst, drop = -end, -dz
+            d = ta - fs[2]  # the ankle, trunk - foot angle, now and after the substep
             d_next = d + h * (tw - fs[5])
-            lo, hi = foot.stop_lo - STOP_MARGIN, foot.stop_hi + STOP_MARGIN
-            if (d >= lo and d_next < lo - STOP_DEPTH) or (d <= hi and d_next > hi + STOP_DEPTH):
-                n = max(n, math.ceil(abs(d_next - d) / STOP_DEPTH))
-        return min(MAX_PIECES, n)
+            lo, hi = foot.stop_lo, foot.stop_hi
+            near = d < lo or d > hi or d_next < lo or d_next > hi
+            if near != foot.stop_on:
+                foot.stop_on = near
+                if near:
+                    self.space.add(foot.stop)
+                else:
+                    self.space.remove(foot.stop)
+            if near:
+                # the stop only acts once violated (pymunk moves the bodies first): pieces so
+                # short that the ankle overshoots it by at most STOP_DEPTH
+                lo -= STOP_MARGIN
+                hi += STOP_MARGIN
+                if ((d >= lo and d_next < lo - STOP_DEPTH)
+                        or (d <= hi and d_next > hi + STOP_DEPTH)):
+                    n = max(n, math.ceil(abs(d_next - d) / STOP_DEPTH))
+        if worst > LANDING_DEPTH and drop > LANDING_DEPTH:
+            n = max(n, math.ceil(drop / LANDING_DEPTH))
+        return n if n < MAX_PIECES else MAX_PIECES
 
     def _classify(self, left_stance: bool, right_stance: bool) -> int:
         """Contact state of the stance feet: 0 airborne, 1 flat, 2 toe only, 3 heel only."""

@@ -41,18 +41,6 @@ class Servo:
         """Apply the leg servos for the substep of h (s) starting tau (s) into the step."""
         left, right = self.left, self.right
         left.tq = right.tq = 0.0
-        ta, tw = st[0][2], st[0][5]
-        for f, fs in ((left, st[1]), (right, st[2])):
-            d = ta - fs[2]
-            d_next = d + h * (tw - fs[5])  # where the joint will be after the substep
-            near = (d < f.stop_lo or d > f.stop_hi or d_next < f.stop_lo
-                    or d_next > f.stop_hi)
-            if near != f.stop_on:
-                f.stop_on = near
-                if near:
-                    self.space.add(f.stop)
-                else:
-                    self.space.remove(f.stop)
         if self.frozen:  # limp legs: no motor acts
             return
         p = self.params
