@@ -53,13 +53,16 @@ class Hold:
                 if k * abs(e) > tmax:
                     f.rest += e - math.copysign(tmax / k, e)
                 f.spring.rest_angle = f.rest
-            # Spring plus damping (or the gear) within the motor's torque at this joint speed:
-            # the driving curve, which holds in either quadrant (the braking limit, the stall
-            # torque, is larger; which quadrant the solved torque falls in is not known before
-            # the solve, and a wrong guess let a driving torque act past the no-load speed).
-            # The rigid gear's quadrant from its last impulse.
+            # Spring plus damping (or the gear) within the motor's torque at this joint speed.
+            # The quadrant from the torque the joint will apply to the foot: the spring's
+            # k (angle - rest) at the angle it will see, less the damping (Munk2D's
+            # cpDampedRotarySpring); the rigid gear's from its last impulse.
             w = sb[5] - tw
-            lim = self._joint_limit(f.gear, w) if p.rigid_hold else self._torque_limit(w)
+            if p.rigid_hold:
+                lim = self._joint_limit(f.gear, w)
+            else:
+                lim = self._torque_limit(w, p.ankle_stiffness * (d_next - f.rest)
+                                         - p.ankle_damping * w)
             _set_max_force(f.joints[-1]._constraint, lim)
             # Commanded offset at rest: x_cmd relative to the foot's commanded x, plus what
             # was held when the hold began less the command then (relaxing to 0), within the
