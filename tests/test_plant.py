@@ -348,7 +348,7 @@ def test_a_fall_ends_on_the_ground_or_a_joint_stop(trial: dict) -> None:
     """NAO's ankle pitch range holds in every substep (AnklePitch from the bodies' angles and
     the standing posture's, by the 2-link leg), and the fall ends lying on the ground with
     |θ| <= π/2 + 0.2 (issue 25's target), never turning upside down (no roll-over). The
-    walking case leaves the ground before it falls and spins in the air to 1.94 rad before it
+    walking case leaves the ground before it falls and spins in the air to 2.43 rad before it
     lands (ballistic: no stop or ground acts there), so the bound is on the end."""
     from plant_fmu.legs import leg_angles
     from plant_fmu.model import FOOT_HEIGHT
