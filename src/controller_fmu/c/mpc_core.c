@@ -28,7 +28,7 @@ static void mpc_loop_step(const void *ctx, const double *z, double *next) {
     double s[3], u;
     if (g->feedback == FEEDBACK_OBSERVER) { /* z[4]: the disturbance estimate */
         const double h = g->h;
-        const double d = z[4] + g->observer_gain * ((z[0] - h * z[2]) - (z[5] - h * z[3] + h * z[4])) / h;
+        const double d = cart_table_observe(z[4], g->observer_gain, z[0] - h * z[2], z[5], z[3], h);
         s[0] = z[5];
         s[1] = z[6];
         s[2] = z[3];

@@ -57,7 +57,7 @@ static void preview_loop_step(const void *ctx, const double *z, double *next) {
     double s[3], u, E;
     if (d->feedback == FEEDBACK_OBSERVER) { /* z[4]: the disturbance estimate */
         const double h = d->h;
-        const double dist = z[4] + d->observer_gain * ((z[0] - h * z[2]) - (z[6] - h * z[3] + h * z[4])) / h;
+        const double dist = cart_table_observe(z[4], d->observer_gain, z[0] - h * z[2], z[6], z[3], h);
         s[0] = z[6];
         s[1] = z[7];
         s[2] = z[3];
