@@ -27,7 +27,7 @@ from typing import ClassVar
 import numpy as np
 
 from controller_fmu.cart_table import CartTable
-from controller_fmu.reference import SHARED_STARTS, CoMGenerator
+from controller_fmu.reference import SHARED_STARTS, CoMGenerator, observe_offset
 from controller_fmu.servo_loop import Servo, feedback_mode, loop_matrix, spectral_radius
 from controller_fmu.spec import Feedback
 
@@ -157,7 +157,7 @@ class Mpc(CoMGenerator):
             return self.servo.step(z, A @ s + B * self.jerk(s, np.zeros(self.horizon)), T)
         if self.mode == Feedback.OBSERVER:
             h = self.com_height / self.gravity
-            d = z[4] + self.observer_gain * ((z[0] - h * z[2]) - (z[5] - h * z[3] + h * z[4])) / h
+            d = observe_offset(z[4], self.observer_gain, z[0] - h * z[2], z[5], z[3], h)
             L = self.observer_position_gain
             s = np.array([(1.0 - L) * z[5] + L * z[0], (1.0 - L) * z[6] + L * z[1], z[3]])
             u = self.jerk(s, np.zeros(self.horizon), d)

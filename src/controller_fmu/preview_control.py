@@ -25,7 +25,7 @@ import numpy as np
 
 from controller_fmu.cart_table import CartTable
 from controller_fmu.mpc import check_feedback_gain, check_step
-from controller_fmu.reference import CoMGenerator
+from controller_fmu.reference import CoMGenerator, observe_offset
 from controller_fmu.servo_loop import Servo, feedback_mode, loop_matrix, spectral_radius
 from controller_fmu.spec import Feedback, starts
 
@@ -175,8 +175,7 @@ class PreviewControl(CoMGenerator):
             L = self.observer_position_gain
             s = np.array([(1.0 - L) * z[6] + L * z[0], (1.0 - L) * z[7] + L * z[1], z[3]])
             zc = -h  # z_c/g
-            d = z[4] + self.observer_gain * ((z[0] - zc * z[2]) - (z[6] - zc * z[3]
-                                                                   + zc * z[4])) / zc
+            d = observe_offset(z[4], self.observer_gain, z[0] - zc * z[2], z[6], z[3], zc)
             E += self.model.zmp(s) + zc * d
             u = self._jerk(E, s, zero, 0.0)
             cmd = np.array([s[0], s[1], z[3] + u * T / 2])

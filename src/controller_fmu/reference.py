@@ -119,6 +119,32 @@ SHARED_STARTS = spec.starts(spec.SHARED)
 """The start values of the parameters blocks/shared.toml declares for every CoM generator."""
 
 
+def observe_offset(d: float, gain: float, zmp_meas: float, x: float, ax: float,
+                   h: float) -> float:
+    """Return the observer's ZMP offset, as an acceleration (m/s²), after one correction.
+
+    Parameters
+    ----------
+    d : float
+        The offset before it (m/s², d·g/z_c).
+    gain : float
+        observer_gain (1).
+    zmp_meas : float
+        The measured CoP (m).
+    x, ax : float
+        The model's CoM position (m) and acceleration (m/s²).
+    h : float
+        z_c/g (s²).
+
+    Returns
+    -------
+    float
+        d moved by gain times the CoP innovation zmp_meas − (x − h·ax + h·d), over h (the C
+        glue's cart_table_observe).
+    """
+    return d + gain * (zmp_meas - (x - h * ax + h * d)) / h
+
+
 @dataclass
 class CoMGenerator(Reference):
     """The parameters and model state Mpc, MpcConstrained and PreviewControl share.
@@ -190,8 +216,8 @@ class CoMGenerator(Reference):
         if pivoting:
             return np.asarray(model, dtype=float).copy()
         h = self.com_height / self.gravity
-        predicted_cop = model[0] - h * model[2] + h * self.disturbance_acc
-        self.disturbance_acc += self.observer_gain * (zmp_meas - predicted_cop) / h
+        self.disturbance_acc = observe_offset(self.disturbance_acc, self.observer_gain,
+                                              zmp_meas, model[0], model[2], h)
         L = self.observer_position_gain
         return np.array([(1.0 - L) * model[0] + L * measured[0],
                          (1.0 - L) * model[1] + L * measured[1], model[2]])
